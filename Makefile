@@ -1,0 +1,56 @@
+# roomflow: `make demo` and `make test` install what is missing (idempotent), then run.
+SHELL := /bin/bash
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+APT_PACKAGES := libusb-1.0-0 ffmpeg openfoam openmpi-bin
+export WM_PROJECT_DIR ?= /usr/share/openfoam
+export OMPI_ALLOW_RUN_AS_ROOT := 1
+export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
+export PIP_DISABLE_PIP_VERSION_CHECK := 1
+PYTEST_ARGS ?=
+DEMO_OUT ?= demo-out
+
+.PHONY: setup system venv demo test test-fast bench proto lint clean
+
+setup: system venv
+
+# System packages through apt-get, only when one is missing.
+system:
+	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing system packages:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
+	fi
+
+# The project venv; reinstalled only when pyproject.toml changes.
+venv: $(VENV)/.installed
+$(VENV)/.installed: pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
+	@$(PIP) install -q --upgrade pip 2>&1 | grep -v -i warning || true
+	@$(PIP) install -q -e '.[dev]' 2>&1 | grep -v -i -E "warning|location" || true
+	@$(PY) -c "import roomflow, open3d, pycolmap, cv2, nats, minio" 
+	@touch $@
+
+demo: setup
+	$(VENV)/bin/roomflow demo --out $(DEMO_OUT)
+
+test: setup
+	$(VENV)/bin/pytest -q $(PYTEST_ARGS)
+
+test-fast: setup
+	$(VENV)/bin/pytest -q -m "not slow and not integration" $(PYTEST_ARGS)
+
+bench: setup
+	$(PY) -m roomflow.bench
+
+proto: venv
+	$(VENV)/bin/roomflow schemas --out proto
+
+lint: venv
+	$(VENV)/bin/python -m compileall -q shared services tests
+
+clean:
+	rm -rf $(DEMO_OUT) .pytest_cache

@@ -1,0 +1,1 @@
+"""roomflow.evaluate stage package."""

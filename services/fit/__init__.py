@@ -1,0 +1,1 @@
+"""roomflow.fit stage package."""

@@ -1,0 +1,1 @@
+"""roomflow.ingest stage package."""

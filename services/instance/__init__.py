@@ -1,0 +1,1 @@
+"""roomflow.instance stage package."""

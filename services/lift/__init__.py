@@ -1,0 +1,1 @@
+"""roomflow.lift stage package."""

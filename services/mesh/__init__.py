@@ -1,0 +1,1 @@
+"""roomflow.mesh stage package."""

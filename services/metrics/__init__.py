@@ -1,0 +1,1 @@
+"""roomflow.metrics stage package."""

@@ -1,0 +1,1 @@
+"""roomflow.nerf stage package."""

@@ -1,0 +1,1 @@
+"""roomflow.report stage package."""

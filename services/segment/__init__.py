@@ -1,0 +1,1 @@
+"""roomflow.segment stage package."""

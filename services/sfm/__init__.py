@@ -1,0 +1,1 @@
+"""roomflow.sfm stage package."""

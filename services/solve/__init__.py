@@ -1,0 +1,1 @@
+"""roomflow.solve stage package."""

@@ -1,0 +1,1 @@
+"""roomflow.synth stage package."""

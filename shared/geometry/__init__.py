@@ -1,0 +1,1 @@
+"""Geometry primitives used by two or more stages."""
