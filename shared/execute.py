@@ -41,7 +41,7 @@ def validate_job(job: StageJob) -> tuple[StageSpec, object]:
     spec = get_stage(job.stage)
     params = parse_model(spec.params_model, job.params, f"{job.stage} params")
     missing = sorted(spec.required_inputs - set(job.inputs))
-    unknown = sorted(set(job.inputs) - set(spec.inputs))
+    unknown = sorted(name for name in job.inputs if not spec.accepts_input(name))
     if missing:
         raise InputError(f"stage {spec.name!r} is missing input(s) {missing}",
                          hint=f"it needs {sorted(spec.required_inputs)}")

@@ -75,7 +75,7 @@ class StageSpec:
     version: str
     func: Callable[[StageContext, Any], StageOutputs]
     params_model: type[BaseModel]
-    inputs: dict[str, str]
+    inputs: dict[str, str]  # name -> description; 'results*' accepts results:<anything>
     outputs: dict[str, str]
     optional_inputs: frozenset[str] = frozenset()
     resources: str = "cpu"  # cpu | gpu | mpi: which node pool the worker is deployed to
@@ -83,7 +83,13 @@ class StageSpec:
 
     @property
     def required_inputs(self) -> set[str]:
-        return set(self.inputs) - set(self.optional_inputs)
+        """Declared inputs that must be given (a name ending in '*' is a variadic family: optional)."""
+        return {n for n in self.inputs if not n.endswith("*")} - set(self.optional_inputs)
+
+    def accepts_input(self, name: str) -> bool:
+        """True for a declared name, or 'results:empty' when 'results*' is declared (variadic inputs)."""
+        return name in self.inputs or any(
+            declared.endswith("*") and name.startswith(declared[:-1]) for declared in self.inputs)
 
 
 _REGISTRY: dict[str, StageSpec] = {}
