@@ -1,0 +1,42 @@
+"""CLI: help everywhere, one clear line and a non-zero exit on error."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOMFLOW = [sys.executable, "-m", "roomflow.cli"]
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([*ROOMFLOW, *args], capture_output=True, text=True, cwd=cwd, timeout=120)
+
+
+def test_stages_lists_params_with_defaults() -> None:
+    listing = run("stages")
+    assert listing.returncode == 0
+    assert "voxeldown" in listing.stdout and "param voxel_m = 0.02" in listing.stdout
+    machine = json.loads(run("stages", "--json").stdout)
+    assert {"samplecloud", "voxeldown", "cloudstats"} <= {s["name"] for s in machine}
+
+
+def test_stage_command_runs_and_bad_param_is_one_line(tmp_path: Path) -> None:
+    ok = run("stage", "samplecloud", "--param", "points=500", "--store", str(tmp_path / "s"), "--out", str(tmp_path / "o"))
+    assert ok.returncode == 0, ok.stderr
+    assert (tmp_path / "o" / "cloud.npy").exists()
+    bad = run("stage", "samplecloud", "--param", "points=-1", "--store", str(tmp_path / "s"), "--out", str(tmp_path / "o"))
+    assert bad.returncode == 2
+    assert "points" in bad.stderr and "Traceback" not in bad.stderr
+    missing = run("stage", "voxeldown", "--in", f"cloud={tmp_path / 'absent.npy'}", "--store", str(tmp_path / "s"))
+    assert missing.returncode == 2 and "does not exist" in missing.stderr and "Traceback" not in missing.stderr
+
+
+def test_help_for_every_command() -> None:
+    top = run("--help")
+    assert top.returncode == 0
+    commands = ["stages", "stage", "pipeline", "worker", "schemas", "demo"]
+    for command in commands:
+        assert command in top.stdout
+        assert run(command, "--help").returncode == 0
