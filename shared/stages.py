@@ -37,7 +37,6 @@ STAGE_MODULES: dict[str, str] = {
     "mesh": "roomflow.mesh.stage",
     "solve": "roomflow.solve.stage",
     "metrics": "roomflow.metrics.stage",
-    "report": "roomflow.report.stage",
     "samplecloud": "roomflow.builtin_stages",
     "cloudstats": "roomflow.builtin_stages",
     "voxeldown": "roomflow.builtin_stages",
