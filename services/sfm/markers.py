@@ -1,0 +1,87 @@
+"""Metric scale from ArUco markers of known printed size: detect in the views, triangulate corners.
+
+Pixel convention: cv2.aruco corners have the top-left pixel centre at (0, 0); CameraView's at
+(0.5, 0.5), so 0.5 is added before triangulating.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from roomflow.contracts.cameras import CameraSet
+from roomflow.errors import InputError
+
+log = logging.getLogger("roomflow.sfm.markers")
+
+
+@dataclass
+class MarkerScale:
+    marker_id: int
+    corners: np.ndarray  # (4,3) triangulated, camera-set frame
+    edge: float  # mean reconstructed edge, camera-set units
+    scale: float  # printed edge / reconstructed edge
+    observations: int  # views the marker was detected in
+
+
+def detector(dictionary_name: str) -> cv2.aruco.ArucoDetector:
+    if not hasattr(cv2.aruco, dictionary_name):
+        raise InputError(f"unknown ArUco dictionary {dictionary_name!r}", hint="e.g. DICT_4X4_50")
+    parameters = cv2.aruco.DetectorParameters()
+    parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    return cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary_name)), parameters)
+
+
+def detect(cameras: CameraSet, views_dir: Path, dictionary_name: str) -> dict[int, list[tuple[str, np.ndarray]]]:
+    """marker id -> [(view name, (4,2) corners in CameraView pixel coordinates)]."""
+    found: dict[int, list[tuple[str, np.ndarray]]] = defaultdict(list)
+    aruco = detector(dictionary_name)
+    for view in cameras.views:
+        image = cv2.imread(str(Path(views_dir) / view.image), cv2.IMREAD_GRAYSCALE)
+        if image is None:
+            continue
+        corners, ids, _ = aruco.detectMarkers(image)
+        if ids is None:
+            continue
+        for marker_corners, marker_id in zip(corners, ids.ravel()):
+            found[int(marker_id)].append((view.name, marker_corners.reshape(4, 2).astype(np.float64) + 0.5))
+    return found
+
+
+def triangulate(projections: list[np.ndarray], pixels: list[np.ndarray]) -> np.ndarray:
+    """Linear (DLT) triangulation of one point from >= 2 views: 3x4 projection matrices and (2,) pixels."""
+    rows = []
+    for P, (u, v) in zip(projections, pixels):
+        rows.append(u * P[2] - P[0])
+        rows.append(v * P[2] - P[1])
+    _, _, vt = np.linalg.svd(np.asarray(rows))
+    point = vt[-1]
+    return point[:3] / point[3]
+
+
+def marker_scales(cameras: CameraSet, detections: dict[int, list[tuple[str, np.ndarray]]],
+                  sizes_m: dict[int, float], min_baseline_share: float = 0.05) -> list[MarkerScale]:
+    """Scale of each marker seen from >= 2 distinct centres (baseline >= share of the mean depth)."""
+    results = []
+    for marker_id, observations in sorted(detections.items()):
+        if marker_id not in sizes_m:
+            continue
+        views = [(cameras.view(name), corners) for name, corners in observations]
+        centres = np.array([view.centre for view, _ in views])
+        if len(views) < 2 or np.ptp(centres, axis=0).max() <= 0:
+            continue
+        projections = [view.K @ np.hstack([view.R, view.t[:, None]]) for view, _ in views]
+        corners3d = np.array([triangulate(projections, [corners[k] for _, corners in views]) for k in range(4)])
+        depth = np.linalg.norm(centres - corners3d.mean(axis=0), axis=1).mean()
+        baseline = np.linalg.norm(centres - centres.mean(axis=0), axis=1).max() * 2
+        if baseline < min_baseline_share * depth:
+            continue
+        edges = np.linalg.norm(corners3d - np.roll(corners3d, -1, axis=0), axis=1)
+        edge = float(edges.mean())
+        results.append(MarkerScale(marker_id, corners3d, edge, sizes_m[marker_id] / edge, len(views)))
+    return results
