@@ -196,11 +196,16 @@ class Worker:
         self.stopping.set()
 
     async def close(self) -> None:
-        if self.nc is not None and not self.nc.is_closed:
-            try:
-                await self.nc.drain()
-            except Exception as error:  # noqa: BLE001
-                log.warning("drain failed: %s", error)
+        """Unsubscribe, flush what was published (results, acks) and close the connection."""
+        if self.nc is None or self.nc.is_closed:
+            return
+        try:
+            if getattr(self, "subscription", None) is not None:
+                await self.subscription.unsubscribe()
+            await self.nc.flush(timeout=5)
+        except Exception as error:  # noqa: BLE001 - closing anyway
+            log.warning("flush before close failed: %s", error)
+        await self.nc.close()
 
     # --- one message --------------------------------------------------------------------
     async def handle(self, message) -> None:

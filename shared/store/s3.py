@@ -16,6 +16,9 @@ from urllib.parse import urlsplit
 from roomflow.errors import NotFoundError, StoreError
 from roomflow.store.base import ArtifactStore
 
+#: multipart upload part size: the most a put holds in memory at once (x10000 parts = 80 GiB max object); minio holds about five parts at once (~40 MiB)
+PART_BYTES = 8 * 1024 * 1024
+
 _CREDENTIAL_CODES = {"InvalidAccessKeyId", "SignatureDoesNotMatch", "AccessDenied", "InvalidToken",
                      "ExpiredToken"}
 
@@ -113,7 +116,7 @@ class S3Store(ArtifactStore):
 
     def _put_key_from_file(self, key: str, path: Path) -> None:
         try:
-            self.client.fput_object(self.bucket, self._full(key), str(path), part_size=64 * 1024 * 1024)
+            self.client.fput_object(self.bucket, self._full(key), str(path), part_size=PART_BYTES)
         except Exception as error:  # noqa: BLE001
             raise self._translate(error, key) from None
 

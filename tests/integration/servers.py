@@ -67,10 +67,14 @@ class Process:
             os.kill(self.pid, signal.SIGKILL)
             self.popen.wait(timeout=10)
 
+    def terminate(self) -> None:
+        if self.alive():
+            os.kill(self.pid, signal.SIGTERM)
+
     def stop(self, timeout_s: float = 10.0) -> None:
         if not self.alive():
             return
-        os.kill(self.pid, signal.SIGTERM)
+        self.terminate()
         try:
             self.popen.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:

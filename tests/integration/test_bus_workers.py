@@ -101,6 +101,8 @@ def bus(nats_server, s3_store_url, tmp_path):
         return processes
 
     yield nats_server.extra["url"], s3_store_url, start
+    for process in started:  # SIGTERM all at once, then wait for each
+        process.terminate()
     for process in started:
         process.stop()
 
