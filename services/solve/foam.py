@@ -399,13 +399,20 @@ def write_steady_case(case_dir: Path, groups: PatchGroups, physics: PhysicsParam
 def write_scalar_case(scalar_dir: Path, steady_dir: Path, steady_time: str, groups: PatchGroups,
                       model: str, end_time: float, delta_t: float, nu: float = 1.5e-5,
                       functions: Mapping[str, Any] | None = None, ranks: int = 1,
-                      schmidt_turbulent: float = 0.7) -> None:
+                      schmidt_turbulent: float = 0.7, inlet_turbulent_diffusion: bool = False) -> None:
     """A frozen-flow scalar case in ``scalar_dir`` from the steady case's time ``steady_time``.
 
     Copies the mesh and the steady U, p, phi, nut and turbulence fields into 0/, adds C = 1
     everywhere (fixedValue at inlets, zeroGradient elsewhere), pimpleFoam with no momentum
     predictor and no pressure correctors, ``turbulence off`` (nut stays as solved), and the
-    scalarTransport function object. Only the final time is written."""
+    scalarTransport function object. Only the final time is written.
+
+    ``inlet_turbulent_diffusion=False`` (default) fixes nut = 0 on the supply faces of the scalar
+    run: there the fixedValue C = 0 face would otherwise diffuse C out of the room with
+    nu_t = C_mu k^2 / epsilon of the supply values (0.005 m^2/s for METHOD.md's k, epsilon), a
+    back-diffusion into the duct against a 0.5 m/s jet that is not physical and that leaves the
+    outlet-flux mass balance ~2% open. Only molecular D acts across the supply face then. U, phi
+    and nut inside the room are unchanged."""
     scalar_dir, steady_dir = Path(scalar_dir), Path(steady_dir)
     if scalar_dir.exists():
         shutil.rmtree(scalar_dir)
@@ -415,8 +422,11 @@ def write_scalar_case(scalar_dir: Path, steady_dir: Path, steady_time: str, grou
     zero = scalar_dir / "0"
     zero.mkdir()
     for name in ["U", "p", "phi", "nut", *turbulence_fields(model)]:
-        text = (source / name).read_text()
-        (zero / name).write_text(re.sub(r'location\s+"[^"]*";', 'location    "0";', text, count=1))
+        text = re.sub(r'location\s+"[^"]*";', 'location    "0";', (source / name).read_text(), count=1)
+        if name == "nut" and not inlet_turbulent_diffusion:
+            for inlet in groups.inlets:
+                text = set_patch_entry(text, inlet.name, {"type": "fixedValue", "value": "uniform 0"})
+        (zero / name).write_text(text)
     write_fields(zero, {"C": boundary_fields(groups, model, with_scalar=True)["C"]})
     all_functions = {"C": scalar_transport_function("C", schmidt_turbulent), **dict(functions or {})}
     steps = max(1, round(end_time / delta_t))
@@ -428,6 +438,16 @@ def write_scalar_case(scalar_dir: Path, steady_dir: Path, steady_time: str, grou
     write_foam_file(scalar_dir / "constant/transportProperties", transport_properties(nu))
     if ranks > 1:
         write_foam_file(scalar_dir / "system/decomposeParDict", decompose_par_dict(ranks))
+
+
+def set_patch_entry(field_text: str, patch: str, entry: Mapping[str, Any]) -> str:
+    """``field_text`` (an OpenFOAM field file) with the boundaryField entry of ``patch`` replaced."""
+    pattern = re.compile(rf"^(\s+){re.escape(patch)}\s*\n\s*\{{[^}}]*\}}", re.M)
+    match = pattern.search(field_text, field_text.index("boundaryField"))
+    if match is None:
+        raise ValueError(f"field has no boundary entry for patch {patch!r}")
+    block = f"{match.group(1)}{patch}" + _value_text(dict(entry), 1)
+    return field_text[: match.start()] + block + field_text[match.end():]
 
 
 def relaxation_keys_matching(fv_solution_text: str, field_name: str) -> list[str]:
