@@ -369,8 +369,8 @@ def build_room(spec: RoomSpec, seed: int = 0) -> SynthRoom:
     try:
         scene = Scene(name=spec.name, shell=shell, patches=patches, objects=placer.objects, occupants=occupants,
                       monitors=monitors, metadata={"source": "synth", "spec": spec.name, "seed": seed, "scale": 1.0,
-                                                   "openings": [o.model_dump() for o in openings],
-                                                   "markers": [m.model_dump() for m in markers]})
+                                                   "openings": [o.model_dump(mode="json") for o in openings],
+                                                   "markers": [m.model_dump(mode="json") for m in markers]})
     except ValidationError as error:
         raise InputError(f"spec {spec.name!r}: the generated scene is invalid: {error.errors()[0]['msg']}",
                          hint="check monitors, vents and objects lie inside the room") from None
