@@ -41,7 +41,7 @@ def tiny_room_scene(tiered: bool = False) -> Scene:
     return scene.with_default_configurations()
 
 
-def classroom_scene(rows: int = 4, columns: int = 2) -> Scene:
+def classroom_scene(rows: int = 5, columns: int = 3) -> Scene:
     """A 5.71 x 7.22 x 2.90 m classroom: ``rows`` x ``columns`` tables (1.2 x 0.6 m) with two chairs
     each facing +y and a seated occupant on every chair; 4 supplies (0.6 x 0.6 m, 0.5 m/s down),
     2 exhausts (0.4 x 0.4 m) in opposite corners; one monitor at seated head height."""
@@ -51,7 +51,7 @@ def classroom_scene(rows: int = 4, columns: int = 2) -> Scene:
     for row in range(rows):
         for column in range(columns):
             x = lx * (column + 1) / (columns + 1)
-            y = 2.0 + row * 1.3
+            y = 1.6 + row * 1.2
             table_id = f"table_{row}_{column}"
             objects.append(_table(table_id, x, y))
             for seat, dx in enumerate((-0.3, 0.3)):
