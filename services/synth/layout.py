@@ -299,10 +299,11 @@ def build_room(spec: RoomSpec, seed: int = 0) -> SynthRoom:
         else:
             _tier_seats(layout, placer, counters)
 
-    patches = []
-    for index, vent in enumerate(spec.vents):
+    patches: list[VentPatch] = []
+    for vent in spec.vents:
         size = SUPPLY_SIZE_M if vent.kind == "supply" else (EXHAUST_SIZE_M[::-1] if vent.rotate else EXHAUST_SIZE_M)
-        patch = VentPatch(id=f"{vent.kind}_{index + 1:02d}", kind=vent.kind, centre=vent.centre, size=size, provenance="synth")
+        number = sum(p.kind == vent.kind for p in patches) + 1
+        patch = VentPatch(id=f"{vent.kind}_{number:02d}", kind=vent.kind, centre=vent.centre, size=size, provenance="synth")
         (cx, cy), (w, d) = patch.centre, patch.size
         if cx - w / 2 < 0 or cx + w / 2 > lx or cy - d / 2 < 0 or cy + d / 2 > ly:
             raise InputError(f"spec {spec.name!r}: {patch.id} at {vent.centre} leaves the ceiling 0..{lx} x 0..{ly} m",
