@@ -1,0 +1,122 @@
+"""Chair placement (METHOD.md step 10, and past its 90/180-degree failure).
+
+Multi-start point-to-plane ICP of each chair template over 16 yaw candidates: 8 coarse (45 degree
+steps), then 8 fine (5 degree steps within +-20 degrees of the best coarse one). The kept pose is
+the ICP result projected to yaw + x/y with z on the floor under the chair.
+
+Front/back: the reference picks the best fitness only, which lands 90 or 180 degrees off on
+symmetric-ish chairs. Here the backrest side is read from the points: the xy centroid of points in
+the top ``backrest_band`` of the chair's height lies behind the footprint centre (object -x), so the
+chair faces from the backrest through the centre. When that offset is clear (``>= prior_min_offset``
+x the nominal depth), candidates more than ``prior_window_deg`` from that facing are not chosen.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from roomflow.fit.fragments import Fragment
+from roomflow.fit.registration import (Target, angle_difference_deg, prepare_target, register_upright,
+                                       sample_template)
+from roomflow.fit.sizing import NominalSize
+from roomflow.fit.templates import template_mesh
+
+
+@dataclass(frozen=True)
+class ChairFitSettings:
+    """Fitting settings (metres, degrees)."""
+
+    voxel_m: float = 0.01
+    fit_distance_m: float = 0.03  # >= 3x point spacing
+    normal_radius_m: float = 0.05  # >= 5x point spacing
+    coarse_distance_m: float = 0.08
+    max_iterations: int = 500  # K_icp
+    coarse_step_deg: float = 45.0
+    fine_step_deg: float = 5.0
+    fine_window_deg: float = 20.0
+    tau_fit: float = 0.05
+    backrest_band: float = 0.35
+    prior_min_offset: float = 0.2
+    prior_window_deg: float = 60.0
+
+
+@dataclass
+class Placement:
+    """A fitted upright object: pose in the room frame, fitness, flags, and the points it came from."""
+
+    category: str
+    position: tuple[float, float, float]
+    yaw_deg: float
+    size: tuple[float, float, float]
+    fitness: float
+    template_id: str | None = None
+    procedural: object | None = None
+    flags: list[str] = field(default_factory=list)
+    instance_ids: list[int] = field(default_factory=list)
+    candidates: list[tuple[float, float]] = field(default_factory=list)  # (yaw deg, fitness) tried
+    facing_prior_deg: float | None = None
+
+
+def facing_prior(points: np.ndarray, floor_z: float, nominal: NominalSize, band: float,
+                 min_offset: float) -> float | None:
+    """Yaw (deg) the chair faces, from backrest towards footprint centre; None when unclear."""
+    from roomflow.fit.fragments import oriented_footprint
+
+    heights = points[:, 2] - floor_z
+    top = np.percentile(heights, 98)
+    high = points[heights >= (1 - band) * top, :2]
+    if len(high) < 10:
+        return None
+    centre = np.asarray(oriented_footprint(points[:, :2]).centre)
+    towards_front = centre - high.mean(axis=0)
+    if np.linalg.norm(towards_front) < min_offset * nominal.short:
+        return None
+    return math.degrees(math.atan2(towards_front[1], towards_front[0])) % 360.0
+
+
+def _choose(results, prior: float | None, window: float):
+    """Best score among candidates facing within ``window`` of the prior (all when none does / no prior)."""
+    allowed = [r for r in results if prior is None or angle_difference_deg(r.yaw_deg, prior) <= window]
+    return max(allowed or results, key=lambda r: r.score)
+
+
+def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize, floor_z: float,
+              settings: ChairFitSettings = ChairFitSettings()) -> Placement:
+    """Best template and upright pose for one chair's points.
+
+    Coarse starts (8 yaws, coarse ICP only) run for every template; the template and start with the
+    best score (respecting the facing prior) get the 8 fine starts with the full ICP."""
+    target = prepare_target(fragment.points, settings.voxel_m, settings.normal_radius_m)
+    prior = facing_prior(fragment.points, floor_z, nominal, settings.backrest_band, settings.prior_min_offset)
+    coarse_yaws = [k * settings.coarse_step_deg for k in range(int(round(360 / settings.coarse_step_deg)))]
+    best = None
+    candidates: list[tuple[float, float]] = []
+    for template_id in template_ids:
+        template_points = sample_template(template_mesh(template_id), settings.voxel_m)
+        coarse = [register_upright(template_points, target, yaw, floor_z, settings.fit_distance_m,
+                                   settings.coarse_distance_m, settings.max_iterations, refine=False)
+                  for yaw in coarse_yaws]
+        candidates.extend((r.yaw_deg, r.fitness) for r in coarse)
+        chosen = _choose(coarse, prior, settings.prior_window_deg)
+        if best is None or chosen.score > best[1].score:
+            best = (template_id, chosen, template_points)
+    template_id, best_coarse, template_points = best
+    steps = int(settings.fine_window_deg // settings.fine_step_deg)
+    offsets = [k * settings.fine_step_deg for k in range(-steps, steps + 1) if k != 0]
+    fine = [register_upright(template_points, target, best_coarse.yaw_deg + offset, floor_z,
+                             settings.fit_distance_m, settings.coarse_distance_m, settings.max_iterations)
+            for offset in offsets]
+    candidates.extend((r.yaw_deg, r.fitness) for r in fine)
+    final = _choose(fine, prior, settings.prior_window_deg)
+    extents = tuple(float(v) for v in template_mesh(template_id).extents)
+    flags = list(fragment.flags)
+    if final.fitness < settings.tau_fit:
+        flags.append("low_confidence")
+    if prior is None:
+        flags.append("facing_unclear")
+    return Placement("chair", final.position, final.yaw_deg, extents, final.fitness, template_id=template_id,
+                     flags=sorted(set(flags)), instance_ids=list(fragment.instance_ids),
+                     candidates=candidates, facing_prior_deg=prior)

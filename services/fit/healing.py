@@ -1,0 +1,160 @@
+"""Healing (METHOD.md step 8, before any size filtering): re-join fragments of one object.
+
+1. Fragments whose closest points are within ``delta_gap_m`` are linked (scipy cKDTree, only for
+   pairs whose boxes come that close); bridge points are added along each link's closest pair at
+   ``bridge_spacing_m`` by linear interpolation of position and colour. Two fragments that are each
+   already object-sized are never linked (they are two neighbouring objects, not one broken one).
+2. Fragments still too small to be an object are merged into the nearest object-sized group within
+   ``merge_radius_m`` when the result still has a plausible size. This is the fix for the reference
+   trap where size filtering ran first and deleted 18 of 20 cut-off legs.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from roomflow.fit.fragments import Fragment, merge
+from roomflow.fit.sizing import NominalSize
+
+log = logging.getLogger(__name__)
+
+
+def is_object_sized(fragment: Fragment, nominal: NominalSize, ratio: float = 0.6) -> bool:
+    """True when the fragment alone spans ``ratio`` of the nominal footprint and height."""
+    return fragment.footprint.long >= ratio * nominal.long and fragment.height >= ratio * nominal.height
+
+
+def _boxes_within(fragments: list[Fragment], gap: float) -> list[tuple[int, int]]:
+    """Index pairs whose axis-aligned boxes are closer than ``gap`` (m)."""
+    lows = np.array([f.bbox[0] for f in fragments])
+    highs = np.array([f.bbox[1] for f in fragments])
+    pairs = []
+    for i in range(len(fragments) - 1):
+        separated = np.any((lows[i + 1:] > highs[i] + gap) | (highs[i + 1:] < lows[i] - gap), axis=1)
+        pairs.extend((i, i + 1 + j) for j in np.flatnonzero(~separated))
+    return pairs
+
+
+class _Trees:
+    def __init__(self, fragments: list[Fragment]) -> None:
+        self.fragments = fragments
+        self.cache: dict[int, cKDTree] = {}
+
+    def __getitem__(self, index: int) -> cKDTree:
+        if index not in self.cache:
+            self.cache[index] = cKDTree(self.fragments[index].points)
+        return self.cache[index]
+
+
+def closest_pair(a: Fragment, tree_a: cKDTree, b: Fragment, limit: float) -> tuple[float, int, int] | None:
+    """(distance m, index in a, index in b) of the closest points, or None when farther than ``limit``."""
+    low, high = a.bbox
+    near = np.flatnonzero(np.all((b.points >= low - limit) & (b.points <= high + limit), axis=1))
+    if not len(near):
+        return None
+    distances, indices = tree_a.query(b.points[near], distance_upper_bound=limit)
+    best = int(np.argmin(distances))
+    if not np.isfinite(distances[best]):
+        return None
+    return float(distances[best]), int(indices[best]), int(near[best])
+
+
+def bridge_points(p: np.ndarray, q: np.ndarray, colour_p: np.ndarray, colour_q: np.ndarray,
+                  spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points strictly between p and q every ``spacing`` m, colours interpolated linearly."""
+    count = int(np.floor(np.linalg.norm(q - p) / spacing))
+    if count < 1:
+        return np.empty((0, 3)), np.empty((0, 3), np.uint8)
+    t = (np.arange(1, count + 1) / (count + 1))[:, None]
+    colours = np.rint((1 - t) * colour_p.astype(float) + t * colour_q.astype(float)).astype(np.uint8)
+    return (1 - t) * p + t * q, colours
+
+
+def link_fragments(fragments: list[Fragment], nominal: NominalSize, delta_gap_m: float,
+                   bridge_spacing_m: float) -> list[Fragment]:
+    """Step 1: groups of fragments linked within ``delta_gap_m``, with bridge points."""
+    if len(fragments) < 2:
+        return list(fragments)
+    sized = [is_object_sized(f, nominal) for f in fragments]
+    trees = _Trees(fragments)
+    edges: list[tuple[int, int]] = []
+    bridges: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for i, j in _boxes_within(fragments, delta_gap_m):
+        if sized[i] and sized[j]:
+            continue
+        big, small = (i, j) if len(fragments[i]) >= len(fragments[j]) else (j, i)
+        found = closest_pair(fragments[big], trees[big], fragments[small], delta_gap_m)
+        if found is None:
+            continue
+        _, index_big, index_small = found
+        edges.append((big, small))
+        bridges.setdefault(big, []).append(bridge_points(
+            fragments[big].points[index_big], fragments[small].points[index_small],
+            fragments[big].colors[index_big], fragments[small].colors[index_small], bridge_spacing_m))
+    if not edges:
+        return list(fragments)
+    rows, cols = np.array(edges).T
+    graph = coo_matrix((np.ones(len(edges)), (rows, cols)), shape=(len(fragments),) * 2)
+    count, labels = connected_components(graph, directed=False)
+    healed = []
+    for label in range(count):
+        members = np.flatnonzero(labels == label)
+        if len(members) == 1:
+            healed.append(fragments[members[0]])
+            continue
+        extra = [b for m in members for b in bridges.get(m, [])]
+        extra_points = np.concatenate([b[0] for b in extra]) if extra else None
+        extra_colors = np.concatenate([b[1] for b in extra]) if extra else None
+        healed.append(merge([fragments[m] for m in members], extra_points, extra_colors, flag="healed"))
+    return healed
+
+
+def merge_small_fragments(fragments: list[Fragment], nominal: NominalSize, merge_radius_m: float,
+                          max_size_ratio: float = 1.25) -> list[Fragment]:
+    """Step 2: each fragment that is not object-sized joins the nearest object-sized one within reach."""
+    sized = [is_object_sized(f, nominal) for f in fragments]
+    hosts = [i for i, s in enumerate(sized) if s]
+    if not hosts:
+        return list(fragments)
+    trees = _Trees(fragments)
+    host_bboxes = np.array([np.concatenate(fragments[i].bbox) for i in hosts])
+    joined: dict[int, list[int]] = {i: [] for i in hosts}
+    left = []
+    for index, fragment in enumerate(fragments):
+        if sized[index]:
+            continue
+        low, high = fragment.bbox
+        near = np.flatnonzero(np.all((host_bboxes[:, :3] <= high + merge_radius_m)
+                                     & (host_bboxes[:, 3:] >= low - merge_radius_m), axis=1))
+        best = None
+        for position in near:
+            host = hosts[position]
+            found = closest_pair(fragments[host], trees[host], fragment, merge_radius_m)
+            if found is not None and (best is None or found[0] < best[0]):
+                best = (found[0], host)
+        if best is None:
+            left.append(fragment)
+            continue
+        candidate = merge([fragments[best[1]], *(fragments[k] for k in joined[best[1]]), fragment])
+        if (candidate.footprint.long <= max_size_ratio * nominal.long
+                and candidate.height <= max_size_ratio * nominal.height):
+            joined[best[1]].append(index)
+        else:
+            left.append(fragment)
+    result = [merge([fragments[h], *(fragments[k] for k in joined[h])], flag="healed") if joined[h]
+              else fragments[h] for h in hosts]
+    return result + left
+
+
+def heal(fragments: list[Fragment], nominal: NominalSize, delta_gap_m: float, bridge_spacing_m: float,
+         merge_radius_m: float) -> list[Fragment]:
+    """Link close fragments with bridges, then merge leftover small fragments into their nearest object."""
+    linked = link_fragments(fragments, nominal, delta_gap_m, bridge_spacing_m)
+    merged = merge_small_fragments(linked, nominal, merge_radius_m)
+    log.debug("healing: %d fragments -> %d linked -> %d merged", len(fragments), len(linked), len(merged))
+    return merged

@@ -1,0 +1,208 @@
+"""The fit pipeline: instances + room cloud -> Scene (METHOD.md steps 8-11 and 13, and past them).
+
+Order per furniture category: heal (link fragments, merge small ones) -> merge tier duplicates ->
+size classes (drop undersized, split oversized) -> fit (chairs: templates by ICP; tables:
+procedural) -> overlap pass on real IoU. Vents become ceiling patches, people occupants, and the
+shell and monitor points come from the room cloud. Every step's counts and time go to the summary.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from roomflow.contracts.scene import (MonitorPoint, Occupant, Pose, Provenance, RoomShell, Scene, SceneObject)
+from roomflow.errors import InputError
+from roomflow.fit.chair_fit import ChairFitSettings, Placement, fit_chair
+from roomflow.fit.duplicates import merge_tier_duplicates
+from roomflow.fit.fragments import Fragment
+from roomflow.fit.healing import heal
+from roomflow.fit.instances_io import CategoryInstances
+from roomflow.fit.monitors import default_monitors
+from roomflow.fit.overlap import drop_overlaps
+from roomflow.fit.sizing import NominalSize, size_filter
+from roomflow.fit.table_fit import TableFitSettings, fit_table
+from roomflow.fit.templates import template_info
+from roomflow.fit.vents import VentSettings, fit_vents
+
+log = logging.getLogger(__name__)
+
+KNOWN_CATEGORIES = ("chair", "table", "vent", "person")
+
+
+class FitParams(BaseModel):
+    """Fit stage parameters (metres, degrees). METHOD.md's room-height-1 values scaled to a 2.9 m room."""
+
+    chair_templates: list[str] = Field(default=["chair-four-leg", "chair-sled"],
+                                       description="asset templates tried for every chair; best fitness wins")
+    table_nominal_size: tuple[float, float, float] = Field(default=(1.2, 0.6, 0.75),
+                                                           description="expected table extents x, y, z, m")
+    person_nominal_size: tuple[float, float, float] = Field(default=(0.5, 0.4, 1.3), description="m")
+    delta_gap_chair_m: float = Field(default=0.023, gt=0, description="healing gap for chairs, m")
+    delta_gap_table_m: float = Field(default=0.029, gt=0, description="healing gap for tables, m")
+    bridge_spacing_m: float | None = Field(default=None, gt=0,
+                                           description="bridge point spacing r, m (default: the instances' spacing)")
+    merge_radius_m: float = Field(default=0.10, ge=0, description="small fragments join an object this close, m")
+    undersized_ratio: float = Field(default=0.5, gt=0, lt=1, description="below this x nominal: false positive")
+    oversize_ratio: float = Field(default=1.5, gt=1, description=">= this x nominal along an axis: split")
+    min_points: int = Field(default=30, ge=1, description="fewer points: false positive")
+    merge_tier_duplicates: bool = Field(default=True, description="merge stacked seat/back parts (tiers)")
+    duplicate_max_gap_m: float = Field(default=0.25, gt=0, description="m")
+    max_iterations: int = Field(default=500, ge=1, description="K_icp, ICP iterations per start")
+    voxel_m: float = Field(default=0.01, gt=0, description="ICP target voxel, m (>= point spacing)")
+    fit_distance_m: float | None = Field(default=None, gt=0,
+                                         description="ICP correspondence / inlier distance, m (default 3 x voxel)")
+    tau_fit_chair: float = Field(default=0.05, ge=0, le=1, description="chairs below this fitness: low_confidence")
+    tau_fit_table: float = Field(default=0.3, ge=0, le=1, description="tables below this fitness: low_confidence")
+    iou_threshold: float = Field(default=0.3, gt=0, le=1, description="overlap pass: real 3-D IoU")
+    exhaust_aspect_ratio: float = Field(default=1.5, gt=1,
+                                        description="vent long/short side >= this: exhaust, else supply")
+    monitor_height_m: float = Field(default=1.1, gt=0, description="monitor height above the local floor, m")
+    ignore_categories: list[str] = Field(default_factory=list, description="instance categories to skip")
+    write_stl: bool = Field(default=False, description="also write one STL per object + furniture.stl")
+
+
+@dataclass
+class FitReport:
+    """Counts and timings of a fit run (goes into summary.json)."""
+
+    steps: dict[str, dict] = field(default_factory=dict)
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+
+def _floor_for(fragment: Fragment, shell: RoomShell) -> float:
+    """Floor level (m) an object stands on: the shell level nearest below its lowest points."""
+    levels = np.array([0.0] + [t.floor_z for t in shell.tiers])
+    low = float(np.quantile(fragment.points[:, 2], 0.01))
+    candidates = levels[levels <= low + 0.05]
+    return float(candidates.max()) if len(candidates) else 0.0
+
+
+def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, params: FitParams,
+             shell: RoomShell, report: FitReport, duplicates: bool) -> list[Fragment]:
+    spacing = params.bridge_spacing_m or instances.spacing_m or 0.005
+    started = time.perf_counter()
+    healed = heal(instances.fragments, nominal, gap, spacing, params.merge_radius_m)
+    healed_at = time.perf_counter()
+    merged_pairs = 0
+    if duplicates and params.merge_tier_duplicates:
+        healed, merged_pairs = merge_tier_duplicates(healed, nominal, lambda x, y: shell.floor_height_at(x, y),
+                                                     params.duplicate_max_gap_m)
+    kept, dropped = size_filter(healed, nominal, params.undersized_ratio, params.oversize_ratio, params.min_points)
+    report.timings_s[f"{instances.category}_healing"] = healed_at - started
+    report.timings_s[f"{instances.category}_sizing"] = time.perf_counter() - healed_at
+    report.steps[instances.category] = {
+        "instances_in": len(instances.fragments), "after_healing": len(healed) + merged_pairs,
+        "duplicates_merged": merged_pairs, "undersized_dropped": len(dropped),
+        "split_segments": sum("split" in f.flags for f in kept), "objects": len(kept)}
+    return kept
+
+
+def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params: FitParams,
+              progress=None, name: str = "") -> tuple[Scene, FitReport]:
+    """The Scene (with default configurations) and a report, from loaded instances and a fitted shell."""
+    report = FitReport()
+    unknown = sorted(set(instances) - set(KNOWN_CATEGORIES) - set(params.ignore_categories))
+    if unknown:
+        raise InputError(f"fit: no template or rule for instance categories {unknown}",
+                         hint=f"fit knows {', '.join(KNOWN_CATEGORIES)}; add the others to ignore_categories")
+    infos = [template_info(t) for t in params.chair_templates]
+    if not infos:
+        raise InputError("fit: chair_templates is empty", hint="name at least one chair template")
+    chair_nominal = NominalSize.from_extents(tuple(np.max([i.nominal_size for i in infos], axis=0)))
+    placements: list[Placement] = []
+    fit_distance = params.fit_distance_m or 3 * params.voxel_m
+    chair_settings = ChairFitSettings(voxel_m=params.voxel_m, fit_distance_m=fit_distance,
+                                      normal_radius_m=5 * params.voxel_m, max_iterations=params.max_iterations,
+                                      tau_fit=params.tau_fit_chair)
+    table_settings = TableFitSettings(voxel_m=params.voxel_m, fit_distance_m=fit_distance,
+                                      normal_radius_m=5 * params.voxel_m, max_iterations=params.max_iterations,
+                                      tau_fit=params.tau_fit_table)
+    work: list[tuple[str, Fragment]] = []
+    if "chair" in instances:
+        work += [("chair", f) for f in _prepare(instances["chair"], chair_nominal, params.delta_gap_chair_m,
+                                                params, shell, report, duplicates=True)]
+    if "table" in instances:
+        table_nominal = NominalSize.from_extents(params.table_nominal_size)
+        work += [("table", f) for f in _prepare(instances["table"], table_nominal, params.delta_gap_table_m,
+                                                params, shell, report, duplicates=False)]
+    started = time.perf_counter()
+    items = progress.track(work, desc="fitting") if progress is not None else work
+    chair_time = 0.0
+    for category, fragment in items:
+        floor_z = _floor_for(fragment, shell)
+        t0 = time.perf_counter()
+        if category == "chair":
+            placements.append(fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings))
+            chair_time += time.perf_counter() - t0
+        else:
+            placements.append(fit_table(fragment, floor_z, table_settings))
+    report.timings_s["fitting"] = time.perf_counter() - started
+    n_chairs = sum(c == "chair" for c, _ in work)
+    report.timings_s["per_chair"] = chair_time / n_chairs if n_chairs else 0.0
+    kept, overlapping = drop_overlaps(placements, params.iou_threshold)
+    report.steps["overlap"] = {"dropped": len(overlapping)}
+    objects = _objects(kept, shell)
+    patches = []
+    if "vent" in instances:
+        started = time.perf_counter()
+        patches, dropped = fit_vents(instances["vent"].fragments, shell.size[2], shell.size[:2],
+                                     VentSettings(exhaust_aspect_ratio=params.exhaust_aspect_ratio))
+        report.steps["vent"] = {"instances_in": len(instances["vent"].fragments), "patches": len(patches),
+                                "dropped": dropped}
+        report.timings_s["vents"] = time.perf_counter() - started
+    occupants = _occupants(instances.get("person"), objects, params, report)
+    monitors: list[MonitorPoint] = default_monitors(shell, kept, params.monitor_height_m)
+    scene = Scene(name=name, shell=shell, patches=patches, objects=objects, occupants=occupants, monitors=monitors,
+                  metadata={"fit": {"chair_templates": params.chair_templates}})
+    return scene.with_default_configurations(), report
+
+
+def _objects(placements: list[Placement], shell: RoomShell) -> list[SceneObject]:
+    lx, ly, _ = shell.size
+    objects = []
+    counters: dict[str, int] = {}
+    for placement in sorted(placements, key=lambda p: (p.category, p.position[1], p.position[0])):
+        index = counters.get(placement.category, 0)
+        counters[placement.category] = index + 1
+        x = min(max(placement.position[0], 0.0), lx)
+        y = min(max(placement.position[1], 0.0), ly)
+        ids = placement.instance_ids
+        objects.append(SceneObject(
+            id=f"{placement.category}-{index:03d}", category=placement.category, template_id=placement.template_id,
+            procedural=placement.procedural, pose=Pose(position=(x, y, placement.position[2]),
+                                                        yaw_deg=round(placement.yaw_deg % 360.0, 3)),
+            size=placement.size, fitness=min(1.0, max(0.0, placement.fitness)), flags=placement.flags,
+            provenance=Provenance(source="fit", instance_id=ids[0] if ids else None, merged_instance_ids=ids[1:])))
+    return objects
+
+
+def _occupants(people: CategoryInstances | None, objects: list[SceneObject], params: FitParams,
+               report: FitReport) -> list[Occupant]:
+    """People: seated on the nearest chair within 0.4 m, else standing at their footprint centre."""
+    if people is None or not people.fragments:
+        return []
+    nominal = NominalSize.from_extents(params.person_nominal_size)
+    healed = heal(people.fragments, nominal, params.delta_gap_chair_m, 0.01, params.merge_radius_m)
+    kept, dropped = size_filter(healed, nominal, params.undersized_ratio, 3.0, params.min_points)
+    chairs = [o for o in objects if o.category == "chair"]
+    taken: set[str] = set()
+    occupants = []
+    for index, fragment in enumerate(kept):
+        cx, cy = fragment.footprint.centre
+        nearest = min(chairs, key=lambda c: math.dist(c.pose.position[:2], (cx, cy)), default=None)
+        if nearest is not None and nearest.id not in taken and math.dist(nearest.pose.position[:2], (cx, cy)) < 0.4:
+            taken.add(nearest.id)
+            occupants.append(Occupant(id=f"person-{index:03d}", posture="seated", chair_id=nearest.id))
+        else:
+            floor_z = float(np.quantile(fragment.points[:, 2], 0.01))
+            occupants.append(Occupant(id=f"person-{index:03d}", posture="standing",
+                                      pose=Pose(position=(cx, cy, max(floor_z, 0.0)), yaw_deg=0.0)))
+    report.steps["person"] = {"instances_in": len(people.fragments), "occupants": len(occupants),
+                              "undersized_dropped": len(dropped)}
+    return occupants

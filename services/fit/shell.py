@@ -1,0 +1,143 @@
+"""Room shell from the levelled dense cloud (room frame, metres): walls, floor, ceiling, tiers.
+
+Each boundary is the outermost dense plane along its axis: a 1 cm histogram of the coordinate (for
+walls only of points between floor and ceiling), the first / last bin holding at least
+``plane_fraction`` of the densest bin, refined to the median of the points within 2 cm. Floaters and
+furniture are sparse against a whole wall, so they neither move a boundary nor need removing.
+
+Tiers: the cloud is cut in ``band_m`` bands across the candidate axis (y, then x); the floor of a
+band is its lowest dense z level (5 mm bins, >= ``plane_fraction`` of the band's densest bin). Runs
+of bands whose floors agree within ``step_tolerance_m`` become steps; steps above ``min_rise_m``
+are Tier records (RoomShell kind 'tiered').
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import median_filter
+
+from roomflow.contracts.scene import RoomShell, Tier
+from roomflow.errors import InputError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ShellSettings:
+    plane_fraction: float = 0.2
+    band_m: float = 0.05
+    step_tolerance_m: float = 0.04
+    min_rise_m: float = 0.08
+    min_step_m: float = 0.3
+    max_points: int = 3_000_000
+
+
+@dataclass(frozen=True)
+class ShellFit:
+    shell: RoomShell
+    bounds: tuple[tuple[float, float], tuple[float, float], tuple[float, float]]  # (min, max) per axis, m
+
+
+def outer_planes(values: np.ndarray, fraction: float, bin_m: float = 0.01) -> tuple[float, float]:
+    """(low, high): the outermost dense levels of a coordinate, metres."""
+    edges = np.arange(values.min(), values.max() + 2 * bin_m, bin_m)
+    counts, edges = np.histogram(values, bins=edges)
+    dense = np.flatnonzero(counts >= fraction * counts.max())
+    levels = []
+    for index in (dense[0], dense[-1]):
+        centre = 0.5 * (edges[index] + edges[index + 1])
+        near = values[np.abs(values - centre) < 0.02]
+        levels.append(float(np.median(near)))
+    return levels[0], levels[1]
+
+
+def band_floors(points: np.ndarray, axis: int, low: float, high: float, floor_z: float, ceiling_z: float,
+                settings: ShellSettings) -> tuple[np.ndarray, np.ndarray]:
+    """(band start coordinates, floor z per band, NaN where a band has no clear floor)."""
+    starts = np.arange(low, high, settings.band_m)
+    below = points[points[:, 2] < floor_z + 0.75 * (ceiling_z - floor_z)]
+    index = np.floor((below[:, axis] - low) / settings.band_m).astype(int)
+    floors = np.full(len(starts), np.nan)
+    z_edges = np.arange(floor_z - 0.05, ceiling_z, 0.005)
+    order = np.argsort(index)
+    index, below = index[order], below[order]
+    bounds = np.searchsorted(index, np.arange(len(starts) + 1))
+    for band in range(len(starts)):
+        z = below[bounds[band]:bounds[band + 1], 2]
+        if len(z) < 20:
+            continue
+        counts, _ = np.histogram(z, bins=z_edges)
+        level = int(np.flatnonzero(counts >= settings.plane_fraction * counts.max())[0])
+        centre = 0.5 * (z_edges[level] + z_edges[level + 1])
+        floors[band] = float(np.median(z[np.abs(z - centre) < 0.01]))
+    return starts, floors
+
+
+def find_tiers(points: np.ndarray, bounds, floor_z: float, ceiling_z: float,
+               settings: ShellSettings) -> list[Tier]:
+    """Raised floor steps along y (or x when y shows none), relative to ``floor_z``."""
+    for axis, name in ((1, "y"), (0, "x")):
+        low, high = bounds[axis]
+        starts, floors = band_floors(points, axis, low, high, floor_z, ceiling_z, settings)
+        valid = np.isfinite(floors)
+        if valid.sum() < 3:
+            continue
+        filled = np.interp(np.arange(len(floors)), np.flatnonzero(valid), floors[valid])
+        smooth = median_filter(filled, size=5, mode="nearest") - floor_z
+        tiers: list[Tier] = []
+        run_start = 0
+        for band in range(1, len(smooth) + 1):
+            if band == len(smooth) or abs(smooth[band] - np.median(smooth[run_start:band])) > settings.step_tolerance_m:
+                height = float(np.median(smooth[run_start:band]))
+                start = starts[run_start] - low
+                end = (starts[band] - low) if band < len(smooth) else high - low
+                if height >= settings.min_rise_m and end - start >= settings.min_step_m:
+                    tiers.append(Tier(axis=name, start=max(0.0, float(start)), end=float(min(end, high - low)),
+                                      floor_z=round(height, 4)))
+                run_start = band
+        if tiers:
+            return _refine_edges(points, axis, low, floor_z, tiers)
+    return []
+
+
+def _refine_edges(points: np.ndarray, axis: int, low: float, floor_z: float, tiers: list[Tier]) -> list[Tier]:
+    """Move each step's start to where its floor points begin (1% quantile within 15 cm of the band edge)."""
+    refined = []
+    for index, tier in enumerate(tiers):
+        coordinate = points[:, axis] - low
+        on_step = (np.abs(points[:, 2] - floor_z - tier.floor_z) < 0.015) & (np.abs(coordinate - tier.start) < 0.15)
+        start = float(np.quantile(coordinate[on_step], 0.01)) if on_step.sum() >= 20 else tier.start
+        refined.append(tier.model_copy(update={"start": max(0.0, round(start, 4))}))
+    for index in range(len(refined) - 1):
+        if abs(refined[index].end - tiers[index + 1].start) < 1e-9:
+            refined[index] = refined[index].model_copy(update={"end": refined[index + 1].start})
+    return [Tier(axis=t.axis, start=t.start, end=t.end, floor_z=t.floor_z) for t in refined]
+
+
+def fit_shell(xyz: np.ndarray, settings: ShellSettings = ShellSettings(), seed: int = 0) -> ShellFit:
+    """Room shell of a levelled cloud in the room frame (metres)."""
+    xyz = np.asarray(xyz, dtype=np.float64)
+    finite = np.all(np.isfinite(xyz), axis=1)
+    if finite.sum() < 1000:
+        raise InputError(f"fit: the room cloud has {int(finite.sum())} finite points, too few for walls and floor",
+                         hint="pass the whole levelled dense cloud of the room as input 'cloud'")
+    xyz = xyz[finite]
+    if len(xyz) > settings.max_points:
+        xyz = xyz[np.random.default_rng(seed).choice(len(xyz), settings.max_points, replace=False)]
+    floor_z, ceiling_z = outer_planes(xyz[:, 2], settings.plane_fraction)
+    inner = xyz[(xyz[:, 2] > floor_z + 0.1) & (xyz[:, 2] < ceiling_z - 0.1)]
+    x_bounds = outer_planes(inner[:, 0], settings.plane_fraction)
+    y_bounds = outer_planes(inner[:, 1], settings.plane_fraction)
+    bounds = (x_bounds, y_bounds, (floor_z, ceiling_z))
+    inside = xyz[(xyz[:, 0] > x_bounds[0] + 0.03) & (xyz[:, 0] < x_bounds[1] - 0.03)
+                 & (xyz[:, 1] > y_bounds[0] + 0.03) & (xyz[:, 1] < y_bounds[1] - 0.03)]
+    tiers = find_tiers(inside, bounds, floor_z, ceiling_z, settings)
+    size = (x_bounds[1] - x_bounds[0], y_bounds[1] - y_bounds[0], ceiling_z - floor_z)
+    if any(abs(v) > 0.05 for v in (x_bounds[0], y_bounds[0], floor_z)):
+        log.warning("fit: the cloud's minimum corner is at (%.3f, %.3f, %.3f) m, not the room-frame origin",
+                    x_bounds[0], y_bounds[0], floor_z)
+    shell = RoomShell(kind="tiered" if tiers else "box", size=tuple(round(v, 4) for v in size), tiers=tiers)
+    return ShellFit(shell, bounds)

@@ -1,0 +1,94 @@
+"""Size classes (METHOD.md step 9): undersized -> dropped, normal -> one object, oversized -> split.
+
+Extents are compared yaw-free: the fragment's oriented footprint (long >= short) and height against
+the category's nominal size sorted the same way. An oversized fragment (>= ``oversize_ratio`` x
+nominal along a footprint axis) is split along its long axis into ``k`` single-object segments by
+1-D k-means started from equal bins; each segment is classified again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from scipy.cluster.vq import kmeans2
+
+from roomflow.fit.fragments import Fragment
+
+
+class SizeClass(StrEnum):
+    UNDERSIZED = "undersized"
+    NORMAL = "normal"
+    OVERSIZED = "oversized"
+
+
+@dataclass(frozen=True)
+class NominalSize:
+    """Expected object extents, metres: footprint long >= short, and height."""
+
+    long: float
+    short: float
+    height: float
+
+    @classmethod
+    def from_extents(cls, extents: tuple[float, float, float]) -> "NominalSize":
+        long, short = sorted(extents[:2], reverse=True)
+        return cls(float(long), float(short), float(extents[2]))
+
+
+def classify(fragment: Fragment, nominal: NominalSize, undersized_ratio: float = 0.5,
+             oversize_ratio: float = 1.5, min_points: int = 30) -> SizeClass:
+    """Undersized when smaller than ``undersized_ratio`` x nominal in footprint AND height."""
+    footprint = fragment.footprint
+    if len(fragment) < min_points:
+        return SizeClass.UNDERSIZED
+    if max(footprint.long / nominal.long, fragment.height / nominal.height) < undersized_ratio:
+        return SizeClass.UNDERSIZED
+    if footprint.long >= oversize_ratio * nominal.long or footprint.short >= oversize_ratio * nominal.short:
+        return SizeClass.OVERSIZED
+    return SizeClass.NORMAL
+
+
+def segment_count(fragment: Fragment, nominal: NominalSize) -> int:
+    """How many objects lie side by side along the long axis (>= 2 for an oversized fragment)."""
+    footprint = fragment.footprint
+    # the fragment's short side is one object's depth or width; the other one is the pitch along the row
+    across_is_long = abs(footprint.short - nominal.long) < abs(footprint.short - nominal.short)
+    pitch = nominal.short if across_is_long else nominal.long
+    return max(2, int(round(footprint.long / pitch)))
+
+
+def split_along_long_axis(fragment: Fragment, k: int) -> list[Fragment]:
+    """Split into ``k`` segments along the footprint's long axis (1-D k-means from equal bins)."""
+    axis = np.asarray(fragment.footprint.long_axis)
+    coordinate = fragment.points[:, :2] @ axis
+    low, high = coordinate.min(), coordinate.max()
+    init = low + (np.arange(k) + 0.5) * (high - low) / k
+    _, labels = kmeans2(coordinate[:, None], init[:, None], minit="matrix", iter=30)
+    segments = []
+    for label in range(k):
+        chosen = labels == label
+        if chosen.any():
+            segments.append(Fragment(fragment.points[chosen], fragment.colors[chosen],
+                                     list(fragment.instance_ids), sorted(set(fragment.flags) | {"split"})))
+    return segments
+
+
+def size_filter(fragments: list[Fragment], nominal: NominalSize, undersized_ratio: float = 0.5,
+                oversize_ratio: float = 1.5, min_points: int = 30, max_depth: int = 3
+                ) -> tuple[list[Fragment], list[Fragment]]:
+    """(kept single-object fragments, dropped undersized ones); oversized ones are split recursively."""
+    kept: list[Fragment] = []
+    dropped: list[Fragment] = []
+    pending = [(f, 0) for f in fragments]
+    while pending:
+        fragment, depth = pending.pop()
+        size_class = classify(fragment, nominal, undersized_ratio, oversize_ratio, min_points)
+        if size_class is SizeClass.UNDERSIZED:
+            dropped.append(fragment)
+        elif size_class is SizeClass.OVERSIZED and depth < max_depth:
+            pending.extend((s, depth + 1) for s in split_along_long_axis(fragment, segment_count(fragment, nominal)))
+        else:
+            kept.append(fragment)
+    return kept, dropped
