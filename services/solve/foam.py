@@ -417,7 +417,7 @@ def write_scalar_case(scalar_dir: Path, steady_dir: Path, steady_time: str, grou
     if scalar_dir.exists():
         shutil.rmtree(scalar_dir)
     (scalar_dir / "constant").mkdir(parents=True)
-    shutil.copytree(steady_dir / "constant/polyMesh", scalar_dir / "constant/polyMesh")
+    shutil.copytree(steady_dir / "constant/polyMesh", scalar_dir / "constant/polyMesh", copy_function=shutil.copyfile)
     source = steady_dir / steady_time
     zero = scalar_dir / "0"
     zero.mkdir()

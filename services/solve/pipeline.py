@@ -49,6 +49,18 @@ class SolveParams(BaseModel):
     slice_height_m: float = Field(default=1.1, description="z of the horizontal velocity slice, m")
 
 
+def copy_writable(source: Path, destination: Path) -> None:
+    """Copy a folder tree with fresh, writable permissions (stage inputs are read-only)."""
+    for path in sorted(Path(source).rglob("*")):
+        target = destination / path.relative_to(source)
+        if path.is_dir():
+            target.mkdir(parents=True, exist_ok=True)
+        else:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(path, target)
+    destination.mkdir(parents=True, exist_ok=True)
+
+
 def patch_groups(info: CaseInfo) -> PatchGroups:
     """Boundary-condition groups from a meshed case's patches."""
     return PatchGroups(
@@ -135,8 +147,8 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
         shutil.rmtree(steady)
     walls: dict[str, float] = {"case_write": 0.0}
     started = time.perf_counter()
-    shutil.copytree(case_dir / "constant", steady / "constant")
-    shutil.copytree(case_dir / "system", steady / "system")
+    copy_writable(case_dir / "constant", steady / "constant")
+    copy_writable(case_dir / "system", steady / "system")
     physics = PhysicsParams(turbulence_model=params.turbulence_model, nu=params.nu, iterations=params.iterations)
     flows = {f"flow_{p.id}": patch_flux_function(p.id, None) for p in info.patches}
     write_steady_case(steady, groups, physics, flows, ranks=params.ranks)
