@@ -16,7 +16,8 @@ from urllib.parse import urlsplit
 from roomflow.errors import NotFoundError, StoreError
 from roomflow.store.base import ArtifactStore
 
-#: multipart upload part size: the most a put holds in memory at once (x10000 parts = 80 GiB max object); minio holds about five parts at once (~40 MiB)
+#: multipart upload part size (x10000 parts = 80 GiB max object); minio holds about five parts
+#: in memory at once while uploading (~40 MiB), whatever the file size
 PART_BYTES = 8 * 1024 * 1024
 
 _CREDENTIAL_CODES = {"InvalidAccessKeyId", "SignatureDoesNotMatch", "AccessDenied", "InvalidToken",
@@ -43,6 +44,17 @@ class _StreamingBody:
         self.close()
 
 
+def _http_client():
+    """urllib3 pool: 10 s to connect, 5 min per read, 3 retries on connection errors and 5xx (~1.5 s)."""
+    import certifi
+    import urllib3
+
+    return urllib3.PoolManager(
+        timeout=urllib3.Timeout(connect=10.0, read=300.0), maxsize=10, cert_reqs="CERT_REQUIRED",
+        ca_certs=os.environ.get("SSL_CERT_FILE") or certifi.where(),
+        retries=urllib3.Retry(total=3, backoff_factor=0.2, status_forcelist=[500, 502, 503, 504]))
+
+
 class S3Store(ArtifactStore):
     def __init__(self, endpoint: str, bucket: str, prefix: str = "", secure: bool = False,
                  access_key: str | None = None, secret_key: str | None = None, region: str | None = None) -> None:
@@ -53,7 +65,7 @@ class S3Store(ArtifactStore):
         scheme = "s3+https" if secure else "s3+http"
         self.url = f"{scheme}://{endpoint}/{bucket}" + (f"/{self.prefix}" if self.prefix else "")
         self.client = Minio(endpoint, access_key=access_key, secret_key=secret_key, secure=secure,
-                            region=region or "us-east-1")
+                            region=region or "us-east-1", http_client=_http_client())
         self._check_bucket()
 
     @classmethod
