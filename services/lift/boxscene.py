@@ -123,6 +123,18 @@ def frame_centres(scene: BoxScene, count: int, height: float = 1.5) -> list[np.n
     return [np.array([lx / 2 + (lx / 2 - 0.8) * np.cos(a), ly / 2 + (ly / 2 - 0.8) * np.sin(a), height]) for a in angles]
 
 
+def depth_points(scene: BoxScene, centres: list[np.ndarray], rng: np.random.Generator,
+                 per_frame: int) -> tuple[np.ndarray, np.ndarray]:
+    """Surface points seen from the frame centres: uniform random directions, first hit of each."""
+    points, labels = [], []
+    for centre in centres:
+        rays = rng.normal(size=(per_frame, 3))
+        rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+        distance, instance = scene.trace(centre, rays)
+        points.append(centre + rays * distance[:, None]), labels.append(instance)
+    return np.concatenate(points), np.concatenate(labels)
+
+
 def write_capture(scene: BoxScene, root: Path, centres: list[np.ndarray], pano_width: int = 512) -> CaptureManifest:
     """A capture folder with equirect truth labels/depth and flat-colour frames."""
     categories = CaptureManifest.model_fields["categories"].default_factory()
@@ -171,3 +183,61 @@ def write_views(scene: BoxScene, cameras: CameraSet, directory: Path) -> None:
         rays /= np.linalg.norm(rays, axis=1, keepdims=True)
         _, instance = scene.trace(view.centre, rays)
         cv2.imwrite(str(directory / view.image), palette[instance.reshape(view.height, view.width)])
+
+
+@dataclass
+class Case:
+    """A complete small synthetic case on disk, with per-point truth."""
+
+    root: Path
+    scene: BoxScene
+    capture: Path
+    cameras: Path
+    cloud: Path
+    truth_instance: np.ndarray  # (N,) 0 room, k object k, -1 floater
+
+    def truth_of(self, category: str) -> np.ndarray:
+        ids = [k + 1 for k, o in enumerate(self.scene.objects) if o.category == category]
+        return np.isin(self.truth_instance, ids)
+
+
+def build_case(root: Path, frames: int = 12, pano_width: int = 256, size_px: int = 96, spacing_m: float = 0.012,
+               floater_fraction: float = 0.02, noise_m: float = 0.002, seed: int = 0,
+               scene: BoxScene | None = None, from_depth: bool = True, points_per_frame: int = 20_000) -> Case:
+    """Scene, capture (truth maps), true cameras and a dense cloud with noise and floaters.
+
+    ``from_depth``: the cloud is back-projected from random rays of each frame (visible surfaces
+    only, like a dense cloud exported from rendered depth); otherwise every face is sampled."""
+    from roomflow.formats.cloud import make_cloud, save_cloud
+
+    root.mkdir(parents=True, exist_ok=True)
+    scene = scene or classroom_scene()
+    centres = frame_centres(scene, frames)
+    write_capture(scene, root / "capture", centres, pano_width)
+    cameras = camera_set(centres, size_px)
+    (root / "cameras.json").write_text(cameras.model_dump_json())
+    rng = np.random.default_rng(seed)
+    if from_depth:
+        xyz, instance = depth_points(scene, centres, rng, points_per_frame)
+    else:
+        xyz, instance = scene.sample_surfaces(spacing_m, rng)
+    xyz += rng.normal(scale=noise_m, size=xyz.shape)
+    floaters = rng.uniform((0, 0, 0), scene.room, size=(int(floater_fraction * len(xyz)), 3))
+    xyz = np.concatenate([xyz, floaters])
+    instance = np.concatenate([instance, np.full(len(floaters), -1)])
+    palette = np.array([STRUCTURE_COLOUR] + [CATEGORY_COLOURS[o.category] for o in scene.objects], np.uint8)
+    rgb = palette[np.maximum(instance, 0)][:, ::-1]
+    save_cloud(root / "cloud.npy", make_cloud(xyz.astype(np.float32), rgb))
+    return Case(root, scene, root / "capture", root / "cameras.json", root / "cloud.npy", instance)
+
+
+def stage_context(stage: str, inputs: dict[str, Path], work_dir: Path):
+    """A StageContext for calling a stage function directly (tests, benchmarks)."""
+    import logging
+
+    from roomflow.progress import Progress
+    from roomflow.stages import StageContext
+
+    work_dir.mkdir(parents=True, exist_ok=True)
+    return StageContext(stage=stage, inputs=inputs, work_dir=work_dir, progress=Progress(stage, show_bar=False),
+                        log=logging.getLogger(f"roomflow.{stage}"))
