@@ -31,7 +31,8 @@ _CONTRAST = {"wall": 0.30, "floor": 0.55, "ceiling": 0.18, "object": 0.55}
 _WALL_COLOUR = np.array([0.80, 0.78, 0.72], np.float32)
 _FLOOR_COLOUR = np.array([0.36, 0.33, 0.36], np.float32)
 _CEILING_COLOUR = np.array([0.88, 0.88, 0.86], np.float32)
-MARKER_QUIET_ZONE = 0.25  # white margin around a marker, fraction of its size
+MARKER_QUIET_ZONE = 0.25
+_GAMMA_LUT = np.round((np.arange(4096) / 4095.0) ** (1 / 2.2) * 255).astype(np.int16)  # linear 12 bit -> sRGB-ish 8 bit  # white margin around a marker, fraction of its size
 
 
 @dataclass
@@ -81,6 +82,7 @@ class RoomRenderer:
         self.scene = o3d.t.geometry.RaycastingScene()
         self.instance, self.category, self.material, self.tint, self.offset, self.wall_name = [], [], [], [], [], []
         self._material_names: list[str] = []
+        self.triangle_count = 0
         rng = np.random.default_rng([seed, 11])
         colours = {"wall": _WALL_COLOUR, "floor": _FLOOR_COLOUR, "ceiling": _CEILING_COLOUR}
         for material, name, mesh in structure_meshes(room):
@@ -102,7 +104,8 @@ class RoomRenderer:
         self.offset_of = np.array(self.offset + [np.zeros(2)], np.float32)
         self.contrast_of = np.array([_CONTRAST[m] for m in self._material_names] + [0.0], np.float32)
         lx, ly, h = scene.shell.size
-        self.lights = np.array([(x, y, 0.92 * h) for x in (lx / 4, 3 * lx / 4) for y in (ly / 4, 3 * ly / 4)])
+        self.lights = np.array([(x, y, 0.92 * h) for x in (lx / 4, 3 * lx / 4) for y in (ly / 4, 3 * ly / 4)], np.float32)
+        self._rays: dict[int, np.ndarray] = {}
         self.markers = [(m, aruco_bitmap(m.id)) for m in room.markers]
 
     def _add(self, mesh: trimesh.Trimesh, instance: int, category: int, material: str, tint: np.ndarray,
@@ -110,6 +113,7 @@ class RoomRenderer:
         vertices = o3d.core.Tensor(np.asarray(mesh.vertices, np.float32))
         triangles = o3d.core.Tensor(np.asarray(mesh.faces, np.uint32))
         geometry_id = self.scene.add_triangles(vertices, triangles)
+        self.triangle_count += len(mesh.faces)
         assert geometry_id == len(self.instance)
         self._material_names.append(material)
         self.instance.append(instance)
@@ -126,9 +130,13 @@ class RoomRenderer:
     def render(self, centre: np.ndarray, world_from_pano: np.ndarray, width: int, noise_seed: int = 0) -> Rendering:
         """Render one equirect frame of width x width/2 pixels from a panorama pose (room frame)."""
         height = width // 2
-        directions = (equirect_rays(width, height).reshape(-1, 3) @ np.asarray(world_from_pano).T).astype(np.float32)
+        if width not in self._rays:
+            self._rays = {width: equirect_rays(width, height).reshape(-1, 3).astype(np.float32)}
+        directions = self._rays[width] @ np.asarray(world_from_pano, np.float32).T
         origins = np.broadcast_to(np.asarray(centre, np.float32), directions.shape)
-        hits = self.scene.cast_rays(o3d.core.Tensor(np.ascontiguousarray(np.hstack([origins, directions]))), nthreads=0)
+        rays = np.empty((len(directions), 6), np.float32)
+        rays[:, :3], rays[:, 3:] = origins, directions
+        hits = self.scene.cast_rays(o3d.core.Tensor(rays), nthreads=0)
         t_hit = hits["t_hit"].numpy()
         gid = hits["geometry_ids"].numpy().astype(np.int64)
         hit = np.isfinite(t_hit) & (gid < len(self.instance))
@@ -138,8 +146,10 @@ class RoomRenderer:
         points = origins + directions * depth[:, None]
         rgb, category = self._shade(points, normals, directions, gid, hit)
         rng = np.random.default_rng([self.seed, noise_seed, 3])
-        rgb = np.clip(rgb, 0, 1) ** (1 / 2.2) * 255 + rng.normal(scale=1.2, size=rgb.shape)
-        return Rendering(rgb=np.clip(rgb, 0, 255).astype(np.uint8).reshape(height, width, 3),
+        levels = np.clip(rgb * 4095, 0, 4095).astype(np.uint16)
+        sensor = rng.integers(-2, 3, size=rgb.shape, dtype=np.int16)  # a little sensor noise, +-2 levels
+        srgb = np.clip(_GAMMA_LUT[levels] + sensor, 0, 255).astype(np.uint8)
+        return Rendering(rgb=srgb.reshape(height, width, 3),
                          depth=depth.reshape(height, width), instance=self.instance_of[gid].reshape(height, width),
                          category=category.reshape(height, width))
 
@@ -149,10 +159,11 @@ class RoomRenderer:
         axis = np.argmax(np.abs(facing), axis=1)
         coord_a = np.where(axis == 0, points[:, 1], points[:, 0])
         coord_b = np.where(axis == 2, points[:, 1], points[:, 2])
-        offset = self.offset_of[gid] + axis[:, None] * 3.7
+        offset = self.offset_of[gid] + axis[:, None].astype(np.float32) * np.float32(3.7)
         a, b = coord_a + offset[:, 0], coord_b + offset[:, 1]
         detail = self.texture.lookup(a, b)
-        broad = np.stack([self.texture.lookup(a * 0.11 + 1.3 * c, b * 0.11 + 2.9 * c) for c in range(3)], axis=1)
+        broad = np.stack([self.texture.lookup(a * np.float32(0.11) + np.float32(1.3 * c), b * np.float32(0.11) + np.float32(2.9 * c))
+                          for c in range(3)], axis=1)
         rgb = self.tint_of[gid] * (1 + self.contrast_of[gid] * detail)[:, None] * (1 + 0.12 * broad)
         category = self.category_of[gid].copy()
 
@@ -173,9 +184,9 @@ class RoomRenderer:
         light = np.zeros(len(points), np.float32)
         for position in self.lights:
             to_light = position - points
-            to_light /= np.linalg.norm(to_light, axis=1, keepdims=True) + 1e-9
-            light += np.clip(np.sum(facing * to_light, axis=1), 0, None)
-        return 0.38 + 0.72 * light / len(self.lights)
+            lengths = np.sqrt(np.einsum("ij,ij->i", to_light, to_light)) + np.float32(1e-6)
+            light += np.maximum(np.einsum("ij,ij->i", facing, to_light) / lengths, np.float32(0))
+        return np.float32(0.38) + np.float32(0.72 / len(self.lights)) * light
 
     def _vents(self, points, rgb, category, ceiling):
         x, y = points[ceiling, 0], points[ceiling, 1]

@@ -48,7 +48,9 @@ class NoiseTexture:
         maps = []
         for coordinate in (a_m, b_m):
             flat = np.zeros(rows * 4096, np.float32)  # remap wants maps under 32767 px a side
-            flat[:count] = np.mod(np.ravel(coordinate).astype(np.float32) / self.texel_m, period)
+            flat[:count] = np.ravel(coordinate)
+            flat *= np.float32(1.0 / self.texel_m)
+            np.mod(flat, np.float32(period), out=flat)
             maps.append(flat.reshape(rows, 4096))
         values = cv2.remap(self.image, maps[0], maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
         return values.ravel()[:count].reshape(shape)
