@@ -38,15 +38,15 @@ class Annex20Params(BaseModel):
     outlet_over_h: float = Field(default=0.16, gt=0, description="outlet height t / H")
     inlet_velocity: float = Field(default=0.455, gt=0, description="U_in, m/s")
     nu: float = Field(default=1.5e-5, gt=0, description="kinematic viscosity, m^2/s")
-    inlet_turbulence_intensity: float = Field(default=0.04, gt=0, description="Tu = u'/U_in at the slot")
+    inlet_turbulence_intensity: float = Field(default=0.10, gt=0, description="Tu = u'/U_in at the slot")
     inlet_length_scale_over_slot: float = Field(
-        default=0.1, gt=0, description="turbulent length scale at the slot / h (epsilon = C_mu^0.75 k^1.5 / l)")
+        default=0.3, gt=0, description="turbulent length scale at the slot / h (epsilon = C_mu^0.75 k^1.5 / l)")
     turbulence_model: foam.TurbulenceModel = "kEpsilon"
     max_iterations: int = Field(default=4000, ge=10, description="SIMPLE iteration budget")
     residual_target: float = Field(default=1e-5, gt=0, description="stop when every initial residual is below")
     thickness_m: float = Field(default=0.1, gt=0, description="one-cell thickness of the 2D case, m")
     wall_nut: Literal["nutkWallFunction", "nutUSpaldingWallFunction"] = Field(
-        default="nutkWallFunction", description="nut wall function on the walls")
+        default="nutUSpaldingWallFunction", description="nut wall function on the walls")
 
     @property
     def slot_m(self) -> float:
@@ -78,7 +78,7 @@ class MeshSpec(BaseModel):
     wall_expansion: float = Field(default=6.0, gt=0, description="cell-size growth away from the end walls (x)")
     band_expansion: float = Field(default=4.0, gt=0, description="growth away from the slot/outlet edges (middle band)")
     floor_expansion: float = Field(default=2.0, gt=0, description="growth up from the floor in the outlet band")
-    ceiling_expansion: float = Field(default=2.0, gt=0, description="growth down from the ceiling in the slot band")
+    ceiling_expansion: float = Field(default=4.0, gt=0, description="growth down from the ceiling in the slot band")
 
     @property
     def cells(self) -> int:
@@ -87,9 +87,9 @@ class MeshSpec(BaseModel):
 
 #: a refinement series: each level about 1.5x the cells per direction of the one before
 MESHES: dict[str, MeshSpec] = {
-    "coarse": MeshSpec(nx=60, ny_outlet=8, ny_middle=30, ny_inlet=8),
-    "medium": MeshSpec(nx=90, ny_outlet=12, ny_middle=45, ny_inlet=12),
-    "fine": MeshSpec(nx=135, ny_outlet=18, ny_middle=68, ny_inlet=18),
+    "coarse": MeshSpec(nx=60, ny_outlet=8, ny_middle=30, ny_inlet=12),
+    "medium": MeshSpec(nx=90, ny_outlet=12, ny_middle=45, ny_inlet=18),
+    "fine": MeshSpec(nx=135, ny_outlet=18, ny_middle=68, ny_inlet=27),
 }
 
 
