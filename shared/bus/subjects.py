@@ -7,6 +7,9 @@
 - ``ROOMFLOW_DEAD`` (limits retention, kept 30 days): ``roomflow.dead.<stage>``: jobs that can
   never succeed (invalid message, input error, internal error, retries exhausted).
 - ``roomflow.progress.<run_id>.<job_id>`` (core NATS, not stored): progress of a running job.
+- A job never acked in ``max_deliver`` deliveries (its workers died) is announced by JetStream on
+  ``$JS.EVENT.ADVISORY.CONSUMER.MAX_DELIVERIES.ROOMFLOW_JOBS.stage-<stage>``; one worker of the
+  stage (queue group) dead-letters it, publishes a failed result and deletes it from the queue.
 """
 
 from __future__ import annotations
@@ -48,6 +51,11 @@ def dead_subject(stage: str) -> str:
 
 def progress_subject(run_id: str, job_id: str) -> str:
     return f"{PROGRESS_PREFIX}.{token(run_id)}.{token(job_id)}"
+
+
+def max_deliveries_advisory(stream: str, consumer: str) -> str:
+    """Subject on which JetStream announces a message that reached the consumer's max_deliver."""
+    return f"$JS.EVENT.ADVISORY.CONSUMER.MAX_DELIVERIES.{stream}.{consumer}"
 
 
 def consumer_name(stage: str) -> str:

@@ -34,8 +34,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from roomflow.bus.metrics import WorkerMetrics
 from roomflow.bus.subjects import (
-    DEAD_STREAM, JOBS_STREAM, consumer_name, dead_subject, ensure_streams, job_subject, progress_subject,
-    result_subject,
+    DEAD_STREAM, JOBS_STREAM, consumer_name, dead_subject, ensure_streams, job_subject, max_deliveries_advisory,
+    progress_subject, result_subject,
 )
 from roomflow.contracts.job import StageJob, StageResult, utc_now
 from roomflow.contracts.loading import describe_validation_error
@@ -71,7 +71,8 @@ class DeadLetter(BaseModel):
     """What is published on ``roomflow.dead.<stage>``."""
 
     stage: str
-    reason: str = Field(description="invalid-message | wrong-stage | input | internal | retries-exhausted")
+    reason: str = Field(description="invalid-message | wrong-stage | input | internal | retries-exhausted | "
+                                    "max-deliveries")
     error: str
     job_id: str | None = None
     run_id: str | None = None
@@ -166,6 +167,10 @@ class Worker:
             filter_subject=job_subject(self.spec.name), max_ack_pending=-1)
         await self.js.add_consumer(JOBS_STREAM, config=consumer)  # create, or update ack_wait/max_deliver
         self.subscription = await self.js.pull_subscribe_bind(durable=durable, stream=JOBS_STREAM)
+        # a job whose every delivery died unacked (worker killed, OOM, hung) is dead-lettered by one
+        # worker of the stage (queue group) when JetStream gives up on it
+        self.advisories = await self.nc.subscribe(max_deliveries_advisory(JOBS_STREAM, durable), queue=durable,
+                                                  cb=self._on_max_deliveries)
         log.info("worker %s serving stage %r from %s (consumer %s, ack_wait %.1f s, heartbeat %.1f s)",
                  self.hostname, self.spec.name, self.config.nats_url, durable, self.config.ack_wait_s,
                  self.config.heartbeat_s)
@@ -200,8 +205,9 @@ class Worker:
         if self.nc is None or self.nc.is_closed:
             return
         try:
-            if getattr(self, "subscription", None) is not None:
-                await self.subscription.unsubscribe()
+            for subscription in (getattr(self, "subscription", None), getattr(self, "advisories", None)):
+                if subscription is not None:
+                    await subscription.unsubscribe()
             await self.nc.flush(timeout=5)
         except Exception as error:  # noqa: BLE001 - closing anyway
             log.warning("flush before close failed: %s", error)
@@ -311,12 +317,46 @@ class Worker:
         await self.js.publish(result_subject(result.run_id), result.model_dump_json().encode(),
                               headers={"Nats-Msg-Id": f"result-{result.job_id}"})
 
-    async def dead_letter(self, message, reason: str, error: str, job_id: str | None, run_id: str | None) -> None:
+    async def dead_letter(self, message, reason: str, error: str, job_id: str | None, run_id: str | None,
+                          data: bytes | None = None, deliveries: int | None = None) -> None:
+        """Publish a DeadLetter for a received message (or for raw data with its delivery count)."""
+        data = message.data if data is None else data
+        deliveries = message.metadata.num_delivered if deliveries is None else deliveries
         letter = DeadLetter(stage=self.spec.name, reason=reason, error=error, job_id=job_id, run_id=run_id,
-                            deliveries=message.metadata.num_delivered, worker=self.hostname,
-                            message=message.data.decode("utf-8", errors="replace"))
+                            deliveries=deliveries, worker=self.hostname,
+                            message=data.decode("utf-8", errors="replace"))
         await self.js.publish(dead_subject(self.spec.name), letter.model_dump_json().encode(), stream=DEAD_STREAM)
         self.metrics.dead_lettered.labels(self.spec.name, reason).inc()
+
+    async def _on_max_deliveries(self, advisory) -> None:
+        """JetStream stopped redelivering a job that was never acked: dead-letter it, tell the client, delete it."""
+        from nats.js.errors import NotFoundError as StreamMessageGone
+
+        try:
+            event = json.loads(advisory.data)
+            sequence, deliveries = int(event["stream_seq"]), int(event.get("deliveries", 0))
+        except (ValueError, KeyError, TypeError):
+            return
+        try:
+            stored = await self.js.get_msg(JOBS_STREAM, sequence)
+        except StreamMessageGone:
+            return  # acked or handled already
+        except Exception as error:  # noqa: BLE001
+            log.warning("cannot read job message %d after max deliveries: %s", sequence, error)
+            return
+        data = stored.data or b""
+        job_id, run_id = _ids_of(data)
+        text = (f"job {job_id or sequence} was delivered {deliveries} time(s) and never acknowledged: its worker "
+                f"died or hung each time (killed, out of memory?); giving up after --max-deliver {deliveries}")
+        log.error("%s", text)
+        await self.dead_letter(None, "max-deliveries", text, job_id, run_id, data=data, deliveries=deliveries)
+        if job_id and run_id:
+            await self.publish_result(StageResult(job_id=job_id, run_id=run_id, stage=self.spec.name, ok=False,
+                                                  error=text, error_kind="internal", worker=self.hostname))
+        try:
+            await self.js.delete_msg(JOBS_STREAM, sequence)
+        except Exception as error:  # noqa: BLE001 - already gone
+            log.debug("delete of job message %d: %s", sequence, error)
 
     async def _heartbeat(self, message, job: StageJob) -> None:
         """in_progress() every heartbeat_s so JetStream does not redeliver a long job."""

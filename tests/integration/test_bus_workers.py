@@ -68,7 +68,7 @@ async def _consumer_backlog(url: str, stage: str) -> tuple[int, int]:
         await nc.close()
 
 
-def _start_workers(stage_names: list[str], nats_url: str, store_url: str, root):
+def _start_workers(stage_names: list[str], nats_url: str, store_url: str, root, max_deliver: int = 5):
     """Start several workers at once (their imports overlap), then wait for each."""
     import time
 
@@ -77,7 +77,7 @@ def _start_workers(stage_names: list[str], nats_url: str, store_url: str, root):
         port = servers.free_port()
         name = f"worker-{stage}-{index}-{port}"
         argv = [str(servers.BIN / "roomflow"), "worker", stage, "--nats", nats_url, "--store", store_url,
-                "--metrics-port", str(port), "--ack-wait", "3", "--heartbeat", "0.5", "--max-deliver", "5",
+                "--metrics-port", str(port), "--ack-wait", "3", "--heartbeat", "0.5", "--max-deliver", str(max_deliver),
                 "--work-dir", str(root / name)]
         process = servers.spawn(name, argv, root, servers.s3_env())
         process.extra["metrics_port"] = port
@@ -95,8 +95,8 @@ def bus(nats_server, s3_store_url, tmp_path):
     _replay.url = nats_server.extra["url"]
     started: list[servers.Process] = []
 
-    def start(*stage_names: str):
-        processes = _start_workers(list(stage_names), nats_server.extra["url"], s3_store_url, tmp_path)
+    def start(*stage_names: str, max_deliver: int = 5):
+        processes = _start_workers(list(stage_names), nats_server.extra["url"], s3_store_url, tmp_path, max_deliver)
         started.extend(processes)
         return processes
 
@@ -118,16 +118,7 @@ def test_killed_worker_job_completes_on_the_other_with_one_output(bus, tmp_path)
                    params={"voxel_m": 0.03, "passes": 25})
 
     asyncio.run(_submit_only(url, job))
-    workers = {first.pid: first, second.pid: second}
-
-    def running_on() -> servers.Process | None:
-        for process in workers.values():
-            if servers.scrape(process.extra["metrics_port"]).get('roomflow_jobs_in_flight{stage="voxeldown"}') == 1:
-                return process
-        return None
-
-    servers.wait_until(lambda: running_on() is not None, 20, "a worker taking the job")
-    victim = running_on()
+    victim = _worker_running_a_job([first, second])
     survivor = second if victim is first else first
     import time
     time.sleep(1.0)  # well inside the job (25 passes take several seconds)
@@ -151,6 +142,51 @@ def test_killed_worker_job_completes_on_the_other_with_one_output(bus, tmp_path)
     results = [json.loads(data) for data in asyncio.run(_replay(result_subject(run_id), RESULTS_STREAM))]
     assert [item["job_id"] for item in results] == [job.job_id], "exactly one result"
     assert asyncio.run(_consumer_backlog(url, "voxeldown")) == (0, 0), "nothing pending or unacked"
+
+
+def _worker_running_a_job(workers: list[servers.Process]) -> servers.Process:
+    def running_on() -> servers.Process | None:
+        for process in workers:
+            if servers.scrape(process.extra["metrics_port"]).get('roomflow_jobs_in_flight{stage="voxeldown"}') == 1:
+                return process
+        return None
+
+    servers.wait_until(lambda: running_on() is not None, 20, "a worker taking the job")
+    return running_on()
+
+
+def test_a_job_whose_every_delivery_dies_is_dead_lettered_and_reported(bus, tmp_path):
+    """max_deliver 1: the worker running the job is killed; JetStream gives up; the other worker
+    dead-letters it, publishes a failed result and removes it from the queue."""
+    url, store_url, start = bus
+    store = open_store(store_url)
+    cloud = _put_cloud(store, tmp_path, seed=2)
+    first, second = start("voxeldown", "voxeldown", max_deliver=1)
+    run_id = f"doomed-{uuid.uuid4().hex[:8]}"
+    job = StageJob(job_id=f"{run_id}-voxeldown", run_id=run_id, stage="voxeldown", inputs={"cloud": cloud},
+                   params={"voxel_m": 0.03, "passes": 25})
+    asyncio.run(_submit_only(url, job))
+    victim = _worker_running_a_job([first, second])
+    survivor = second if victim is first else first
+    victim.kill()
+
+    result = asyncio.run(_wait_only(url, job, timeout_s=30))
+    assert not result.ok and result.error_kind == "internal"
+    assert "never acknowledged" in result.error and result.worker.endswith(f":{survivor.pid}")
+    letters = [json.loads(data) for data in asyncio.run(_replay(dead_subject("voxeldown"), DEAD_STREAM))]
+    mine = [letter for letter in letters if letter["job_id"] == job.job_id]
+    assert len(mine) == 1 and mine[0]["reason"] == "max-deliveries" and mine[0]["deliveries"] == 1
+    assert asyncio.run(_consumer_backlog(url, "voxeldown")) == (0, 0)
+    assert asyncio.run(_stream_messages(url)) == 0, "the dead job is no longer in the work queue"
+    assert survivor.alive()
+
+
+async def _stream_messages(url: str) -> int:
+    nc, js = await connect(url)
+    try:
+        return (await js.stream_info(JOBS_STREAM)).state.messages
+    finally:
+        await nc.close()
 
 
 async def _submit_only(url: str, job: StageJob) -> None:
