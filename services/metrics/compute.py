@@ -33,6 +33,7 @@ def flux_time_integral(times_s: np.ndarray, flux: np.ndarray, rule: FluxIntegrat
     """
     if rule == "auto":
         steps = np.diff(np.concatenate([[0.0], times_s]))
+        steps = steps[1:] if times_s[0] == 0 else steps  # a t = 0 sample ends no step
         per_step = solver_dt_s is not None and bool(np.allclose(steps, solver_dt_s, rtol=1e-3))
         rule = "step_end" if per_step else "trapezoid"
     if rule == "step_end":

@@ -17,8 +17,9 @@ import numpy as np
 def write_results_folder(folder: Path, *, configuration: str = "empty", volume_m3: float = 60.0,
                          supply_flow_m3s: float = 0.2, monitor_time_constants_s: dict[str, float] | None = None,
                          dt_s: float = 1.0, end_time_s: float = 900.0, flux_scale: float = 1.0,
-                         slices: bool = True) -> Path:
-    """Write case_info.json and the CSVs; ``flux_scale`` != 1 makes the mass balance inconsistent."""
+                         slices: bool = True, flux_from_zero: bool = False) -> Path:
+    """Write case_info.json and the CSVs; ``flux_scale`` != 1 makes the mass balance inconsistent;
+    ``flux_from_zero`` adds an outlet-flux row at t = 0 (Q x C = Q) as the solve stage writes it."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     tau_n = volume_m3 / supply_flow_m3s
@@ -36,8 +37,9 @@ def write_results_folder(folder: Path, *, configuration: str = "empty", volume_m
     np.savetxt(folder / "probes.csv", probes, delimiter=",", header=",".join(["time_s", *monitors]), comments="")
     np.savetxt(folder / "volume_average.csv", np.column_stack([times, mean]), delimiter=",",
                header="time_s,C_mean", comments="")
-    total = flux_scale * supply_flow_m3s * mean[1:]
-    flux = np.column_stack([times[1:], 0.4 * total, 0.6 * total, total])
+    first = 0 if flux_from_zero else 1
+    total = flux_scale * supply_flow_m3s * mean[first:]
+    flux = np.column_stack([times[first:], 0.4 * total, 0.6 * total, total])
     np.savetxt(folder / "outlet_flux.csv", flux, delimiter=",", header="time_s,exhaust_a,exhaust_b,total",
                comments="")
     if slices:

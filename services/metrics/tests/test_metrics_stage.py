@@ -32,6 +32,13 @@ def test_consistent_fixture_closes_and_well_mixed_figures(tmp_path):
     assert by_id["m2"].local_air_change_index == pytest.approx(1.5, rel=1e-3)  # cleaner than average
 
 
+def test_a_flux_row_at_time_zero_keeps_the_step_end_rule(tmp_path):
+    folder = write_results_folder(tmp_path / "r", flux_from_zero=True)
+    run = configuration_metrics(load_results(folder, "results:empty"))
+    assert run.mass_balance.integration == "step_end"
+    assert abs(run.mass_balance.closure_error) < 1e-9
+
+
 def test_inconsistent_flux_is_flagged(tmp_path):
     folder = write_results_folder(tmp_path / "r", flux_scale=0.97)
     run = configuration_metrics(load_results(folder, "results:empty"))
