@@ -22,7 +22,7 @@ from roomflow.fit.fragments import Fragment
 from roomflow.fit.registration import (Target, angle_difference_deg, prepare_target, register_upright,
                                        sample_template)
 from roomflow.fit.sizing import NominalSize
-from roomflow.fit.templates import template_mesh
+from roomflow.fit.templates import template_info, template_mesh
 
 
 @dataclass(frozen=True)
@@ -87,16 +87,19 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
               settings: ChairFitSettings = ChairFitSettings()) -> Placement:
     """Best template and upright pose for one chair's points.
 
-    Coarse starts (8 yaws, coarse ICP only) run for every template; the template and start with the
-    best score (respecting the facing prior) get the 8 fine starts with the full ICP."""
+    Coarse starts (8 yaws, coarse ICP only, on a 2x coarser target and a quarter of the template
+    points) run for every template; the template and start with the best score (respecting the
+    facing prior) get the 8 fine starts with the full ICP."""
     target = prepare_target(fragment.points, settings.voxel_m, settings.normal_radius_m)
+    coarse_target = prepare_target(fragment.points, 2 * settings.voxel_m, 2 * settings.normal_radius_m)
     prior = facing_prior(fragment.points, floor_z, nominal, settings.backrest_band, settings.prior_min_offset)
     coarse_yaws = [k * settings.coarse_step_deg for k in range(int(round(360 / settings.coarse_step_deg)))]
     best = None
     candidates: list[tuple[float, float]] = []
     for template_id in template_ids:
         template_points = sample_template(template_mesh(template_id), settings.voxel_m)
-        coarse = [register_upright(template_points, target, yaw, floor_z, settings.fit_distance_m,
+        coarse_points = template_points[::4]
+        coarse = [register_upright(coarse_points, coarse_target, yaw, floor_z, settings.fit_distance_m,
                                    settings.coarse_distance_m, settings.max_iterations, refine=False)
                   for yaw in coarse_yaws]
         candidates.extend((r.yaw_deg, r.fitness) for r in coarse)
@@ -111,7 +114,7 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
             for offset in offsets]
     candidates.extend((r.yaw_deg, r.fitness) for r in fine)
     final = _choose(fine, prior, settings.prior_window_deg)
-    extents = tuple(float(v) for v in template_mesh(template_id).extents)
+    extents = template_info(template_id).nominal_size
     flags = list(fragment.flags)
     if final.fitness < settings.tau_fit:
         flags.append("low_confidence")

@@ -135,9 +135,11 @@ def fit_shell(xyz: np.ndarray, settings: ShellSettings = ShellSettings(), seed: 
     inside = xyz[(xyz[:, 0] > x_bounds[0] + 0.03) & (xyz[:, 0] < x_bounds[1] - 0.03)
                  & (xyz[:, 1] > y_bounds[0] + 0.03) & (xyz[:, 1] < y_bounds[1] - 0.03)]
     tiers = find_tiers(inside, bounds, floor_z, ceiling_z, settings)
-    size = (x_bounds[1] - x_bounds[0], y_bounds[1] - y_bounds[0], ceiling_z - floor_z)
+    size = tuple(round(v, 4) for v in (x_bounds[1] - x_bounds[0], y_bounds[1] - y_bounds[0], ceiling_z - floor_z))
+    tiers = [Tier(axis=t.axis, start=round(t.start, 4), floor_z=t.floor_z,
+                  end=min(round(t.end, 4), size[0] if t.axis == "x" else size[1])) for t in tiers]
     if any(abs(v) > 0.05 for v in (x_bounds[0], y_bounds[0], floor_z)):
         log.warning("fit: the cloud's minimum corner is at (%.3f, %.3f, %.3f) m, not the room-frame origin",
                     x_bounds[0], y_bounds[0], floor_z)
-    shell = RoomShell(kind="tiered" if tiers else "box", size=tuple(round(v, 4) for v in size), tiers=tiers)
+    shell = RoomShell(kind="tiered" if tiers else "box", size=size, tiers=tiers)
     return ShellFit(shell, bounds)

@@ -1,0 +1,76 @@
+"""Benchmarks and accuracy figures of the fit stage on sampled-point instances of synth truth scenes.
+
+Input (stated with every figure): the synth preset's TRUE scene (roomflow.synth layout, no
+rendering), its objects' asset meshes sampled at 8 mm with 3 mm noise, faces turned away from four
+cameras at 1.5 m or facing down removed, 30% of chairs with legs cut off 5 mm below the body
+(one fragment per leg), 3 floaters per object, (auditorium) 15% of chairs split into seat and back
+parts; the room cloud is the shell sampled at 3 cm with 3 mm noise and 20k floaters. Scored with
+roomflow.evaluate.scoring.evaluate_scenes.
+
+    .venv/bin/python -m roomflow.fit.bench_fit [preset ...]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from roomflow.contracts.scene import Scene
+from roomflow.fit.pipeline import FitParams, fit_scene
+from roomflow.fit.instances_io import CategoryInstances
+from roomflow.fit.fragments import Fragment
+from roomflow.fit.shell import fit_shell
+from roomflow.fit.synthetic import Corruption, instances_from_scene, room_cloud
+
+
+def truth_scene(preset: str) -> Scene:
+    from roomflow.synth.layout import build_room
+    from roomflow.synth.spec import preset_spec
+
+    return build_room(preset_spec(preset)).scene
+
+
+def corrupted_inputs(truth: Scene, seed: int = 0, tier_split: float = 0.0):
+    corruption = Corruption(leg_cut_fraction=0.3, floaters_per_object=3, split_seat_back_fraction=tier_split)
+    sampled = instances_from_scene(truth, corruption, seed=seed)
+    instances = {category: CategoryInstances(category, [Fragment(p, np.full((len(p), 3), 128, np.uint8), [i])
+                                                        for i, p in enumerate(groups)], corruption.spacing_m)
+                 for category, groups in sampled.points.items()}
+    cloud = room_cloud(truth.shell, spacing_m=0.03, floaters=20_000, seed=seed)
+    return instances, cloud
+
+
+def run_preset(preset: str, seed: int = 0) -> dict:
+    """Fit one preset and score it; returns the evaluation report and timings."""
+    from roomflow.evaluate.scoring import evaluate_scenes
+
+    truth = truth_scene(preset)
+    instances, cloud = corrupted_inputs(truth, seed, tier_split=0.15 if truth.shell.tiers else 0.0)
+    started = time.perf_counter()
+    shell = fit_shell(cloud).shell
+    scene, report = fit_scene(instances, shell, FitParams(), name=preset)
+    elapsed = time.perf_counter() - started
+    evaluation = evaluate_scenes(truth, scene)
+    yaw_errors = [m.yaw_error_deg for m in evaluation.categories["chair"].matches] \
+        if "chair" in evaluation.categories and hasattr(evaluation.categories["chair"], "matches") else []
+    return {"preset": preset, "evaluation": evaluation, "room_s": elapsed, "per_chair_s": report.timings_s["per_chair"],
+            "chairs": sum(o.category == "chair" for o in truth.objects), "yaw_errors": yaw_errors, "report": report}
+
+
+def bench_fit(presets: tuple[str, ...] = ("tiny", "classroom-chairs")) -> None:
+    """Fit time per chair and per room (this machine, CPU), with the accuracy table."""
+    for preset in presets:
+        result = run_preset(preset)
+        print(f"fit {preset}: {result['room_s']:.1f} s per room, {result['per_chair_s']:.3f} s per chair "
+              f"({result['chairs']} chairs)")
+        print(result["evaluation"].table())
+        if result["yaw_errors"]:
+            errors = np.asarray([e for e in result["yaw_errors"] if e is not None])
+            print(f"chair yaw error deg: median {np.median(errors):.2f}, p95 {np.percentile(errors, 95):.2f}, "
+                  f"max {errors.max():.2f}, within 10 deg {np.mean(errors <= 10) * 100:.1f} %")
+
+
+if __name__ == "__main__":
+    bench_fit(tuple(sys.argv[1:]) or ("tiny", "classroom-chairs"))

@@ -1,0 +1,59 @@
+"""Healing: cut-off legs re-attached before size filtering; neighbours never fused; bridge points."""
+
+import numpy as np
+
+from roomflow.contracts.scene import Pose, RoomShell, Scene, SceneObject
+from roomflow.fit.fragments import Fragment
+from roomflow.fit.healing import bridge_points, heal
+from roomflow.fit.sizing import NominalSize, size_filter
+from roomflow.fit.synthetic import Corruption, instances_from_scene
+
+NOMINAL = NominalSize.from_extents((0.5, 0.5, 0.9))
+
+
+def _chairs(count: int, pitch: float) -> Scene:
+    objects = [SceneObject(id=f"c{i}", category="chair", template_id="chair-four-leg",
+                           pose=Pose(position=(0.6 + i * pitch, 1.0, 0.0), yaw_deg=30.0 * i), size=(0.45, 0.45, 0.85))
+               for i in range(count)]
+    return Scene(shell=RoomShell(size=(0.6 + count * pitch + 0.6, 2.0, 2.6)), objects=objects)
+
+
+def _fragments(scene: Scene, **corruption) -> list[Fragment]:
+    sampled = instances_from_scene(scene, Corruption(**corruption), seed=3)
+    return [Fragment(p, np.zeros((len(p), 3), np.uint8), [i]) for i, p in enumerate(sampled.points["chair"])]
+
+
+def test_cut_off_legs_are_healed_before_size_filtering():
+    scene = _chairs(6, 0.8)
+    fragments = _fragments(scene, leg_cut_fraction=1.0, leg_cut_gap_m=0.005)
+    assert len(fragments) > 6 * 3  # every chair lost its leg ends as separate fragments
+    total_points = sum(len(f) for f in fragments)
+    healed = heal(fragments, NOMINAL, delta_gap_m=0.023, bridge_spacing_m=0.004, merge_radius_m=0.1)
+    kept, dropped = size_filter(healed, NOMINAL)
+    assert len(kept) == 6 and not dropped
+    assert sum(len(f) for f in kept) >= total_points  # no leg deleted (bridges only add points)
+    for fragment in kept:  # each object reaches the floor again
+        assert fragment.z_range[0] < 0.02
+
+
+def test_filtering_first_would_lose_the_legs():
+    """The reference trap, as a check that the test data really has detached legs."""
+    fragments = _fragments(_chairs(3, 0.8), leg_cut_fraction=1.0)
+    kept, dropped = size_filter(fragments, NOMINAL)
+    assert len(kept) == 3 and len(dropped) >= 3 * 3
+
+
+def test_touching_chairs_stay_two_objects():
+    fragments = _fragments(_chairs(2, 0.47))  # 2 cm apart: closer than delta_gap
+    healed = heal(fragments, NOMINAL, delta_gap_m=0.023, bridge_spacing_m=0.004, merge_radius_m=0.1)
+    assert len(healed) == 2
+
+
+def test_bridge_points_interpolate_position_and_colour():
+    points, colours = bridge_points(np.zeros(3), np.array([0.1, 0.0, 0.0]), np.array([0, 0, 0], np.uint8),
+                                    np.array([200, 100, 0], np.uint8), spacing=0.02)
+    assert len(points) == 5
+    np.testing.assert_allclose(np.diff(points[:, 0]), 0.1 / 6)
+    assert 0 < points[:, 0].min() and points[:, 0].max() < 0.1
+    np.testing.assert_array_equal(colours[:, 2], 0)
+    assert np.all(np.diff(colours[:, 0].astype(int)) > 0)
