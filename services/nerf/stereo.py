@@ -1,7 +1,9 @@
 """The `stereo` dense backend (CPU): SGBM on rectified view pairs of neighbouring panoramas, fused by TSDF.
 
 A pair is view k of frame i and view k of a later frame j (same viewing direction, baseline from
-the camera motion). Pairs are rectified with the SfM poses (cv2.stereoRectify), matched with
+the camera motion). Pairs are rectified with the SfM poses (a shared rotation with x along the
+baseline, cv2.initUndistortRectifyMap; cv2.stereoRectify's alpha scaling degenerates for the large
+rotations between 100-degree views), matched with
 cv2.StereoSGBM, and accepted only when their depth agrees with the sparse SfM points they see;
 accepted depth maps are fused by voxel voting (roomflow.nerf.fusion: kept where >= min_maps depth maps agree).
 Inside this module pixel coordinates follow OpenCV (top-left pixel centre at 0, 0).
@@ -27,8 +29,8 @@ class StereoParams(BaseModel):
     neighbours: int = Field(default=3, ge=1, description="pair each frame with the next N frames")
     min_baseline_m: float = Field(default=0.1, gt=0, description="shortest pair baseline, m")
     max_baseline_m: float = Field(default=1.5, gt=0, description="longest pair baseline, m")
-    min_side_angle_deg: float = Field(default=35.0, ge=0, le=90, description=(
-        "least angle between the baseline and the optical axis (forward motion cannot be rectified well)"))
+    min_side_angle_deg: float = Field(default=60.0, ge=0, le=90, description=(
+        "least angle between the baseline and the mean optical axis (rectification turns a view by 90 minus it)"))
     block_size: int = Field(default=5, ge=1, description="SGBM block size, px (odd)")
     max_disparities: int = Field(default=256, ge=16, description="cap on SGBM numDisparities, px")
     uniqueness: int = Field(default=10, ge=0, description="SGBM uniqueness ratio, %")
@@ -71,7 +73,7 @@ def candidate_pairs(cameras: CameraSet, params: StereoParams) -> list[tuple[Came
         slot = view.name.rsplit("_", 1)[-1]
         by_frame.setdefault(view.frame_index if view.frame_index is not None else -1, {})[slot] = view
     frames = sorted(by_frame)
-    min_sine = np.sin(np.deg2rad(params.min_side_angle_deg))
+    max_cosine = np.cos(np.deg2rad(params.min_side_angle_deg))
     pairs = []
     for position, frame in enumerate(frames):
         for other in frames[position + 1: position + 1 + params.neighbours]:
@@ -79,29 +81,39 @@ def candidate_pairs(cameras: CameraSet, params: StereoParams) -> list[tuple[Came
                 b = by_frame[other].get(slot)
                 if b is None:
                     continue
-                baseline_cam = a.R @ (b.centre - a.centre)  # in camera a's frame
-                length = float(np.linalg.norm(baseline_cam))
+                baseline = b.centre - a.centre
+                length = float(np.linalg.norm(baseline))
                 if not params.min_baseline_m <= length <= params.max_baseline_m:
                     continue
-                if abs(baseline_cam[0]) / length < min_sine or abs(baseline_cam[0]) < abs(baseline_cam[1]):
-                    continue  # mostly forward/vertical motion for this view
-                pairs.append((a, b) if baseline_cam[0] > 0 else (b, a))
+                axis = a.R[2] + b.R[2]
+                if abs(baseline @ axis) / length / np.linalg.norm(axis) > max_cosine:
+                    continue  # mostly forward motion for this view
+                pairs.append((a, b))
     return pairs
 
 
+def rectifying_rotation(left: CameraView, right: CameraView) -> np.ndarray:
+    """World -> rectified rotation (rows): x along the baseline left -> right, z nearest the mean optical axis."""
+    e1 = right.centre - left.centre
+    e1 /= np.linalg.norm(e1)
+    axis = left.R[2] + right.R[2]
+    e2 = np.cross(axis, e1)
+    e2 /= np.linalg.norm(e2)
+    return np.stack([e1, e2, np.cross(e1, e2)])
+
+
 def rectify_pair(left: CameraView, right: CameraView, left_image: np.ndarray, right_image: np.ndarray):
-    """Rectified images and the rectification (R1, P1, P2) of a (left, right) pair."""
-    K1, K2 = opencv_K(left), opencv_K(right)
-    rotation = right.R @ left.R.T
-    translation = right.t - rotation @ left.t
+    """Rectified images (same size and focal length as the views), the rectified K (OpenCV pixels)
+    and the world -> rectified rotation; both rectified cameras share it (Fusiello rectification)."""
+    rect = rectifying_rotation(left, right)
+    K = opencv_K(left)
+    K_rect = np.array([[K[0, 0], 0, (left.width - 1) / 2], [0, K[0, 0], (left.height - 1) / 2], [0, 0, 1.0]])
     size = (left.width, left.height)
-    R1, R2, P1, P2, _, _, _ = cv2.stereoRectify(K1, np.zeros(5), K2, np.zeros(5), size, rotation, translation.reshape(3, 1),
-                                                flags=cv2.CALIB_ZERO_DISPARITY, alpha=0)
-    maps1 = cv2.initUndistortRectifyMap(K1, np.zeros(5), R1, P1, size, cv2.CV_32FC1)
-    maps2 = cv2.initUndistortRectifyMap(K2, np.zeros(5), R2, P2, size, cv2.CV_32FC1)
-    rect1 = cv2.remap(left_image, maps1[0], maps1[1], cv2.INTER_LINEAR)
-    rect2 = cv2.remap(right_image, maps2[0], maps2[1], cv2.INTER_LINEAR)
-    return rect1, rect2, R1, P1, P2
+    images = []
+    for view, image in ((left, left_image), (right, right_image)):
+        maps = cv2.initUndistortRectifyMap(opencv_K(view), np.zeros(5), rect @ view.R.T, K_rect, size, cv2.CV_32FC1)
+        images.append(cv2.remap(image, maps[0], maps[1], cv2.INTER_LINEAR))
+    return images[0], images[1], K_rect, rect
 
 
 def sparse_in_view(points: np.ndarray, extrinsic: np.ndarray, K: np.ndarray, width: int, height: int):
@@ -122,14 +134,11 @@ def pair_depth(left: CameraView, right: CameraView, views_dir: Path, sparse: np.
     image_r = cv2.imread(str(views_dir / right.image), cv2.IMREAD_COLOR)
     if image_l is None or image_r is None:
         return None
-    rect_l, rect_r, R1, P1, P2 = rectify_pair(left, right, image_l, image_r)
-    focal, baseline = P1[0, 0], -P2[0, 3] / P2[0, 0]
-    if not abs(P2[0, 3]) > abs(P2[1, 3]) or baseline <= 0:
-        return None
+    rect_l, rect_r, K, rect = rectify_pair(left, right, image_l, image_r)
+    focal, baseline = K[0, 0], float(np.linalg.norm(right.centre - left.centre))
     extrinsic = np.eye(4)
-    extrinsic[:3, :3] = R1 @ left.R
-    extrinsic[:3, 3] = R1 @ left.t
-    K = P1[:3, :3]
+    extrinsic[:3, :3] = rect
+    extrinsic[:3, 3] = -rect @ left.centre
     width, height = left.width, left.height
     u, v, z_sparse = sparse_in_view(sparse, extrinsic, K, width, height)
     if len(z_sparse) < params.min_checks:

@@ -37,8 +37,11 @@ def detector(dictionary_name: str) -> cv2.aruco.ArucoDetector:
     return cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary_name)), parameters)
 
 
-def detect(cameras: CameraSet, views_dir: Path, dictionary_name: str) -> dict[int, list[tuple[str, np.ndarray]]]:
-    """marker id -> [(view name, (4,2) corners in CameraView pixel coordinates)]."""
+def detect(cameras: CameraSet, views_dir: Path, dictionary_name: str,
+           refine: bool = True) -> dict[int, list[tuple[str, np.ndarray]]]:
+    """marker id -> [(view name, (4,2) corners in CameraView pixel coordinates)]; with ``refine`` the
+    corners come from fitted side lines (:func:`refine_corners`) and markers whose sides cannot be
+    fitted (cut by the image border, too small) are left out."""
     found: dict[int, list[tuple[str, np.ndarray]]] = defaultdict(list)
     aruco = detector(dictionary_name)
     for view in cameras.views:
@@ -49,8 +52,60 @@ def detect(cameras: CameraSet, views_dir: Path, dictionary_name: str) -> dict[in
         if ids is None:
             continue
         for marker_corners, marker_id in zip(corners, ids.ravel()):
-            found[int(marker_id)].append((view.name, marker_corners.reshape(4, 2).astype(np.float64) + 0.5))
+            refined = refine_corners(image, marker_corners.reshape(4, 2).astype(np.float64)) if refine else None
+            if refine and refined is None:
+                continue
+            chosen = refined if refined is not None else marker_corners.reshape(4, 2).astype(np.float64)
+            found[int(marker_id)].append((view.name, chosen + 0.5))
     return found
+
+
+def refine_corners(grey: np.ndarray, corners: np.ndarray, reach_px: float = 3.0, samples: int = 24) -> np.ndarray | None:
+    """Corners (4,2, OpenCV pixels) as intersections of straight lines fitted to sub-pixel edge points of
+    the marker's four sides. Corner detectors pull the corners of a blurred convex square inward (a
+    shrink of ~0.4 px here, a few % of a small marker's edge); the 50% crossings of its sides do not move."""
+    image = grey.astype(np.float32)
+    centre = corners.mean(axis=0)
+    lines = []
+    for k in range(4):
+        a, b = corners[k], corners[(k + 1) % 4]
+        direction = (b - a) / np.linalg.norm(b - a)
+        normal = np.array([-direction[1], direction[0]])
+        if normal @ (a - centre) < 0:
+            normal = -normal  # pointing out of the marker
+        offsets = np.linspace(-reach_px, reach_px, int(reach_px * 8) + 1)
+        points = []
+        for t in np.linspace(0.2, 0.8, samples):
+            base = a + t * (b - a)
+            line = base + offsets[:, None] * normal
+            profile = cv2.remap(image, line[:, 0:1].astype(np.float32), line[:, 1:2].astype(np.float32),
+                                cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).ravel()
+            low, high = profile[: len(profile) // 4].mean(), profile[-len(profile) // 4:].mean()
+            if high - low < 20:  # no dark-inside / bright-outside step here
+                continue
+            level = (low + high) / 2
+            above = np.flatnonzero((profile[:-1] < level) & (profile[1:] >= level))
+            if len(above) != 1:
+                continue
+            i = above[0]
+            fraction = (level - profile[i]) / (profile[i + 1] - profile[i])
+            points.append(base + (offsets[i] + fraction * (offsets[1] - offsets[0])) * normal)
+        if len(points) < samples // 3:
+            return None
+        points = np.asarray(points)
+        mean = points.mean(axis=0)
+        _, _, vt = np.linalg.svd(points - mean)
+        lines.append((mean, vt[0]))
+    refined = []
+    for k in range(4):  # corner k joins side k-1 (from corner k-1) and side k
+        (p1, d1), (p2, d2) = lines[k - 1], lines[k]
+        matrix = np.array([d1, -d2]).T
+        if abs(np.linalg.det(matrix)) < 1e-6:
+            return None
+        s1, _ = np.linalg.solve(matrix, p2 - p1)
+        refined.append(p1 + s1 * d1)
+    refined = np.asarray(refined)
+    return refined if np.abs(refined - corners).max() < reach_px else None
 
 
 def triangulate(projections: list[np.ndarray], pixels: list[np.ndarray]) -> np.ndarray:
