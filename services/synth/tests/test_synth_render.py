@@ -138,3 +138,32 @@ def test_synth_stage_writes_the_capture_output(tmp_path):
     manifest = json.loads((outputs["capture"] / "capture.json").read_text())
     assert len(manifest["frames"]) == 2 and manifest["video"] is None
     assert ctx.figures["objects_chair"] == 4 and ctx.figures["objects_table"] == 1
+
+
+def test_rendered_occupants_get_their_instance_and_person_category():
+    from roomflow.synth.spec import parse_spec
+
+    data = preset_spec("tiny").model_dump(mode="json")
+    data["occupants"] = {"seated": 1, "standing": [[2.5, 0.5, 90.0]], "rendered": True}
+    room = build_room(parse_spec(data), seed=0)
+    renderer = RoomRenderer(room)
+    rendering = renderer.render(np.array([0.6, 2.9, 1.5]), upright_world_from_pano(-np.pi / 3), 256)
+    objects = len(room.scene.objects)
+    for j in range(2):
+        pixels = rendering.instance == objects + j + 1
+        assert pixels.sum() > 20, f"occupant {j} not visible"
+        assert np.all(rendering.category[pixels] == CATEGORY_INDEX["person"])
+
+
+def test_camera_walk_goes_back_and_forth_across_the_width():
+    from roomflow.synth.path import camera_path
+
+    spec = preset_spec("classroom-mixed")
+    room = build_room(spec, seed=0)
+    poses = camera_path(room.scene.shell, spec.path, 40, np.random.default_rng(0))
+    centres = np.array([c for c, _ in poses])
+    assert np.all(np.diff(centres[:, 1]) > -0.2)  # slides along the length, never far back
+    forward_x = np.array([r[0, 2] for _, r in poses])  # pano +z (walking direction) in world x
+    lanes = np.sign(forward_x[np.abs(forward_x) > 0.7])
+    assert np.count_nonzero(np.diff(lanes)) >= 4  # direction across the width flips lane after lane
+    assert np.all(np.abs(centres[:, 2] - 1.4) < 0.15)
