@@ -111,7 +111,7 @@ def test_killed_worker_job_completes_on_the_other_with_one_output(bus, tmp_path)
     """SIGKILL the worker running a job: the other worker finishes it; one output, one result, none lost."""
     url, store_url, start = bus
     store = open_store(store_url)
-    cloud = _put_cloud(store, tmp_path)
+    cloud = _put_cloud(store, tmp_path, points=60_000)
     first, second = start("voxeldown", "voxeldown")
     run_id = f"kill-{uuid.uuid4().hex[:8]}"
     job = StageJob(job_id=f"{run_id}-voxeldown", run_id=run_id, stage="voxeldown", inputs={"cloud": cloud},
@@ -138,7 +138,7 @@ def test_killed_worker_job_completes_on_the_other_with_one_output(bus, tmp_path)
     assert objects == sorted({cloud.sha256, output.sha256}), "exactly one output object besides the input"
     assert store.exists(output)
     reduced = open_cloud(store.materialize(output, tmp_path / "out" / "cloud.npy"))
-    assert 0 < len(reduced) < 100_000
+    assert 0 < len(reduced) < 60_000
     results = [json.loads(data) for data in asyncio.run(_replay(result_subject(run_id), RESULTS_STREAM))]
     assert [item["job_id"] for item in results] == [job.job_id], "exactly one result"
     assert asyncio.run(_consumer_backlog(url, "voxeldown")) == (0, 0), "nothing pending or unacked"
@@ -160,7 +160,7 @@ def test_a_job_whose_every_delivery_dies_is_dead_lettered_and_reported(bus, tmp_
     dead-letters it, publishes a failed result and removes it from the queue."""
     url, store_url, start = bus
     store = open_store(store_url)
-    cloud = _put_cloud(store, tmp_path, seed=2)
+    cloud = _put_cloud(store, tmp_path, points=60_000, seed=2)
     first, second = start("voxeldown", "voxeldown", max_deliver=1)
     run_id = f"doomed-{uuid.uuid4().hex[:8]}"
     job = StageJob(job_id=f"{run_id}-voxeldown", run_id=run_id, stage="voxeldown", inputs={"cloud": cloud},
@@ -245,6 +245,20 @@ def test_invalid_job_messages_are_dead_lettered_and_the_worker_keeps_serving(bus
     assert not_json and "Invalid JSON" in not_json[-1]["error"]
     metrics = servers.scrape(worker.extra["metrics_port"])
     assert metrics['roomflow_jobs_dead_lettered_total{reason="invalid-message",stage="voxeldown"}'] == 3
+
+    # SIGTERM while a job runs: the worker finishes it (grace period), publishes, acks and exits 0
+    bigger = _put_cloud(store, tmp_path, points=60_000, seed=4)
+    long_job = StageJob(job_id=f"{run_id}-long", run_id=run_id, stage="voxeldown", inputs={"cloud": bigger},
+                        params={"passes": 15, "voxel_m": 0.03})
+    asyncio.run(_submit_only(url, long_job))
+    _worker_running_a_job([worker])
+    worker.terminate()
+    assert worker.popen.wait(timeout=30) == 0, worker.log()
+    finished = asyncio.run(_wait_only(url, long_job, 5))
+    assert finished.ok and finished.worker.endswith(f":{worker.pid}")
+    text = worker.log()
+    assert text.index("stopping: no new jobs") < text.index(f"job {long_job.job_id} ok"), "SIGTERM came mid-job"
+    assert asyncio.run(_consumer_backlog(url, "voxeldown")) == (0, 0)
 
 
 def test_pipeline_through_the_bus_matches_the_in_process_runner(bus, tmp_path):
