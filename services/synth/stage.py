@@ -1,4 +1,16 @@
-"""The ``synth`` stage: a synthetic 360 capture with ground truth (roomflow.contracts.capture)."""
+"""The ``synth`` stage: a synthetic 360 capture with ground truth (roomflow.contracts.capture).
+
+Output ``capture`` (a folder, TREE artifact): capture.json (CaptureManifest: per-frame truth
+centre and world_from_pano, markers with their true corners, categories), frames/frame_NNNN.jpg
+(equirect, 2:1), video.mp4 (every frame once, at CaptureManifest.fps = 2: ingest should keep all
+frames of a synthetic video), truth/scene.json (the true Scene with the paper's configurations),
+truth/depth/*.npy (float32 m along the ray), truth/labels/*.npz ('instance' int32, 'category' uint8).
+
+Conventions other stages rely on: supply diffusers are 0.60 x 0.60 m squares and exhausts
+0.60 x 0.30 m rectangles (VentPatch.size); doors and windows are wall texture patches listed in
+scene.metadata['openings']; occupants are in the truth scene but drawn only when the spec's
+occupants.rendered is true (the paper added mannequins in the editor). Params: SynthParams.
+"""
 
 from __future__ import annotations
 
