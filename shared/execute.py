@@ -17,7 +17,7 @@ from pathlib import Path
 from roomflow.contracts.artifact import ArtifactRef
 from roomflow.contracts.job import StageJob, StageResult
 from roomflow.contracts.loading import parse_model
-from roomflow.errors import InputError, RoomflowError, TransientError
+from roomflow.errors import InputError, RoomflowError, StoreError, TransientError
 from roomflow.hashing import canonical_json, sha256_bytes
 from roomflow.progress import Progress
 from roomflow.stages import StageContext, StageSpec, get_stage
@@ -101,7 +101,7 @@ def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = No
         return result
     except InputError as error:
         kind, message = "input", str(error)
-    except TransientError as error:
+    except (TransientError, StoreError) as error:  # a store outage may pass: the bus retries it
         kind, message = "transient", str(error)
     except RoomflowError as error:
         kind, message = "input", str(error)
