@@ -191,7 +191,10 @@ class Worker:
                     await asyncio.sleep(1.0)
                     continue
                 for message in messages:
-                    await self.handle(message)
+                    try:
+                        await self.handle(message)
+                    except Exception:  # noqa: BLE001 - e.g. the connection dropped mid-publish: unacked, so
+                        log.exception("handling a job message failed; JetStream will redeliver it")
         finally:
             await self.close()
 
