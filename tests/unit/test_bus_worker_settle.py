@@ -16,6 +16,7 @@ import pytest
 from roomflow.bus.subjects import dead_subject, result_subject
 from roomflow.bus.worker import Worker, WorkerConfig, backoff_delay
 from roomflow.contracts.job import StageJob, StageResult
+from roomflow.errors import StoreError
 from roomflow.formats.cloud import make_cloud, save_cloud
 from roomflow.store.folder import FolderStore
 
@@ -150,3 +151,17 @@ def test_stop_during_a_long_job_naks_it_for_another_worker(setup):
 
 def test_backoff_doubles_and_is_capped():
     assert [backoff_delay(n, 5.0, 60.0) for n in (1, 2, 3, 4, 5)] == [5.0, 10.0, 20.0, 40.0, 60.0]
+
+
+def test_store_outage_while_fetching_inputs_is_retried_not_dead_lettered(setup, tmp_path):
+    make, cloud, log = setup
+    worker = make(backoff_s=2.0)
+
+    class FlakyStore(FolderStore):
+        def _fetch_key_to(self, key, destination):
+            raise StoreError("cannot reach S3 at s3+http://x:9000/b: connection refused")
+
+    worker.store = FlakyStore(tmp_path / "store")
+    asyncio.run(worker.handle(FakeMessage(_job(cloud).model_dump_json().encode(), 1, log)))
+    assert _kinds(log) == ["nak"] and log[-1] == ("nak", 2.0)
+    assert worker.metrics.failed.labels("voxeldown", "transient")._value.get() == 1
