@@ -167,3 +167,36 @@ def test_camera_walk_goes_back_and_forth_across_the_width():
     lanes = np.sign(forward_x[np.abs(forward_x) > 0.7])
     assert np.count_nonzero(np.diff(lanes)) >= 4  # direction across the width flips lane after lane
     assert np.all(np.abs(centres[:, 2] - 1.4) < 0.15)
+
+
+def test_sift_matches_between_two_frames_obey_the_true_epipolar_geometry():
+    room = build_room(preset_spec("tiny"), seed=0)
+    renderer = RoomRenderer(room)
+    rig = RigParams(size_px=480)
+    poses = [(np.array([1.0, 0.8, 1.4]), upright_world_from_pano(0.2)),
+             (np.array([1.4, 0.9, 1.42]), upright_world_from_pano(0.3))]
+    images, views = [], []
+    for index, (centre, rotation) in enumerate(poses):
+        gray = cv2.cvtColor(renderer.render(centre, rotation, 1024).rgb, cv2.COLOR_RGB2GRAY)
+        images.append(cut_frame(gray, rig))
+        views.append(rig_camera_views(index, rotation, centre, rig))
+    sift, matcher = cv2.SIFT_create(), cv2.BFMatcher()
+    matched = consistent = 0
+    for k in range(len(views[0])):
+        a, b = views[0][k], views[1][k]
+        ka, da = sift.detectAndCompute(images[0][k], None)
+        kb, db = sift.detectAndCompute(images[1][k], None)
+        if da is None or db is None:
+            continue
+        pairs = [m for m, n in matcher.knnMatch(da, db, k=2) if m.distance < 0.8 * n.distance]
+        rotation = b.R @ a.R.T
+        t = b.t - rotation @ a.t
+        essential = np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]]) @ rotation
+        fundamental = np.linalg.inv(b.K).T @ essential @ np.linalg.inv(a.K)
+        pa = np.c_[[np.add(ka[m.queryIdx].pt, 0.5) for m in pairs], np.ones(len(pairs))]  # OpenCV -> +0.5 centres
+        pb = np.c_[[np.add(kb[m.trainIdx].pt, 0.5) for m in pairs], np.ones(len(pairs))]
+        lines = pa @ fundamental.T
+        distance = np.abs(np.sum(pb * lines, axis=1)) / np.hypot(lines[:, 0], lines[:, 1])
+        matched += len(pairs)
+        consistent += int(np.sum(distance < 2.0))
+    assert consistent >= 200 and consistent > 0.5 * matched, (consistent, matched)
