@@ -60,7 +60,20 @@ def detect(cameras: CameraSet, views_dir: Path, dictionary_name: str,
     return found
 
 
-def refine_corners(grey: np.ndarray, corners: np.ndarray, reach_px: float = 3.0, samples: int = 24) -> np.ndarray | None:
+def refine_corners(grey: np.ndarray, corners: np.ndarray, reach_px: float = 3.0, samples: int = 24,
+                   iterations: int = 2) -> np.ndarray | None:
+    """:func:`refine_corners_once`, repeated (each pass samples the sides found by the previous one)."""
+    current = np.asarray(corners, dtype=np.float64)
+    for _ in range(iterations):
+        refined = refine_corners_once(grey, current, reach_px, samples)
+        if refined is None or np.abs(refined - corners).max() > reach_px:
+            return None
+        current = refined
+    return current
+
+
+def refine_corners_once(grey: np.ndarray, corners: np.ndarray, reach_px: float = 3.0,
+                        samples: int = 24) -> np.ndarray | None:
     """Corners (4,2, OpenCV pixels) as intersections of straight lines fitted to sub-pixel edge points of
     the marker's four sides. Corner detectors pull the corners of a blurred convex square inward (a
     shrink of ~0.4 px here, a few % of a small marker's edge); the 50% crossings of its sides do not move."""

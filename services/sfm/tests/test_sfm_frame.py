@@ -1,0 +1,105 @@
+"""Levelling, similarity fit, marker corners and triangulation on synthetic data with known truth."""
+
+import cv2
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from roomflow.geometry.rig import RigParams, truth_camera_set
+from roomflow.sfm.levelling import level
+from roomflow.sfm.markers import marker_scales, refine_corners, triangulate
+from roomflow.sfm.quality import umeyama
+from roomflow.sfm.similarity import transform_cameras, transform_points
+
+
+def box_room_points(rng, size=(5.0, 4.0, 2.8), count=6000):
+    """Points on the 6 faces of a room box [0,Lx]x[0,Ly]x[0,H] plus a table top, room frame."""
+    lx, ly, h = size
+    faces = rng.integers(0, 7, count)
+    points = rng.random((count, 3)) * size
+    for face, (axis, value) in enumerate([(2, 0.0), (2, h), (0, 0.0), (0, lx), (1, 0.0), (1, ly)]):
+        points[faces == face, axis] = value
+    table = faces == 6
+    points[table] = np.column_stack([1 + rng.random(table.sum()), 1 + rng.random(table.sum()),
+                                     np.full(table.sum(), 0.75)])
+    return points + rng.normal(scale=0.003, size=points.shape)
+
+
+def upright_frames(rng, count=4):
+    poses = []
+    for index in range(count):
+        yaw = 0.3 + 0.2 * index
+        forward = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+        down = np.array([0.0, 0.0, -1.0])
+        world_from_pano = np.column_stack([np.cross(down, forward), down, forward])
+        poses.append((index, world_from_pano, np.array([1.5 + 0.5 * index, 2.0, 1.4])))
+    return poses
+
+
+def random_similarity(rng, scale):
+    transform = np.eye(4)
+    transform[:3, :3] = scale * Rotation.random(random_state=rng.integers(1 << 30)).as_matrix()
+    transform[:3, 3] = rng.normal(size=3) * 3
+    return transform
+
+
+def test_umeyama_recovers_a_similarity():
+    rng = np.random.default_rng(0)
+    source = rng.normal(size=(20, 3))
+    transform = random_similarity(rng, 0.37)
+    scale, rotation, translation = umeyama(source, transform_points(source, transform))
+    assert scale == pytest.approx(0.37, rel=1e-9)
+    np.testing.assert_allclose(scale * rotation, transform[:3, :3], atol=1e-9)
+    np.testing.assert_allclose(translation, transform[:3, 3], atol=1e-9)
+
+
+def test_levelling_undoes_an_unknown_similarity():
+    rng = np.random.default_rng(1)
+    room_points = box_room_points(rng)
+    truth_cameras = truth_camera_set(upright_frames(rng), RigParams(size_px=64))
+    sfm_from_room = random_similarity(rng, 4.2)
+    sfm_points = transform_points(room_points, sfm_from_room)
+    sfm_cameras = transform_cameras(truth_cameras, sfm_from_room, frame="sfm")
+    levelling = level(sfm_points, sfm_cameras)
+    assert levelling.height == pytest.approx(2.8 * 4.2, rel=2e-3)  # sfm units = 4.2 x metres
+    room_from_sfm = levelling.room_from_sfm(1 / 4.2)
+    recovered = transform_points(sfm_points, room_from_sfm)
+    assert np.median(np.abs(recovered - room_points)) < 0.01
+    centres = np.array([v.centre for v in transform_cameras(sfm_cameras, room_from_sfm).views])
+    np.testing.assert_allclose(centres, [v.centre for v in truth_cameras.views], atol=0.02)
+
+
+def test_refined_corners_of_a_blurred_marker_are_unbiased():
+    dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50)
+    big = np.full((800, 800), 255, np.uint8)
+    big[200:600, 200:600] = cv2.aruco.generateImageMarker(dictionary, 7, 400)
+    image = cv2.resize(cv2.GaussianBlur(big, (0, 0), 8), (80, 80), interpolation=cv2.INTER_AREA)
+    truth = np.array([[20, 20], [60, 20], [60, 60], [20, 60]], float) - 0.5  # OpenCV pixel centres
+    detector = cv2.aruco.ArucoDetector(dictionary, cv2.aruco.DetectorParameters())
+    corners, ids, _ = detector.detectMarkers(image)
+    assert ids is not None and ids.ravel().tolist() == [7]
+    detected = corners[0].reshape(4, 2).astype(float)
+    refined = refine_corners(image, detected)
+    assert np.abs(refined - truth).max() < 0.1
+    edge = np.linalg.norm(refined - np.roll(refined, -1, axis=0), axis=1).mean()
+    assert edge == pytest.approx(40.0, rel=0.005)
+
+
+def test_marker_triangulation_gives_the_scale():
+    rng = np.random.default_rng(3)
+    cameras = truth_camera_set(upright_frames(rng), RigParams(size_px=400))
+    corners = np.array([[0.0, 1.9, 1.6], [0.0, 2.1, 1.6], [0.0, 2.1, 1.4], [0.0, 1.9, 1.4]])  # on wall x = 0
+    scaled = transform_cameras(cameras, np.diag([2.5, 2.5, 2.5, 1.0]), frame="sfm")  # sfm units = 2.5 x m
+    observations = []
+    for view in scaled.views:
+        uv, depth = view.project(corners * 2.5)
+        if np.all(depth > 0) and np.all((uv > 0) & (uv < 400)):
+            observations.append((view.name, uv + rng.normal(scale=0.05, size=uv.shape)))
+    assert len({name.split("_")[0] for name, _ in observations}) >= 2
+    (result,) = marker_scales(scaled, {5: observations}, {5: 0.2})
+    assert result.scale == pytest.approx(1 / 2.5, rel=0.005)
+    np.testing.assert_allclose(result.corners / 2.5, corners, atol=0.03)
+    exact = [(name, scaled.view(name).project(corners * 2.5)[0]) for name, _ in observations]
+    views = [scaled.view(name) for name, _ in exact]
+    P = [v.K @ np.hstack([v.R, v.t[:, None]]) for v in views]
+    np.testing.assert_allclose(triangulate(P, [uv[0] for _, uv in exact]), corners[0] * 2.5, atol=1e-6)
