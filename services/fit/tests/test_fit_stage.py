@@ -1,0 +1,97 @@
+"""The registered fit stage end to end on sampled synth truth scenes, scored by roomflow.evaluate."""
+
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from roomflow.contracts.scene import Pose, RoomShell, Scene, SceneObject, Tier, VentPatch
+from roomflow.errors import InputError
+from roomflow.evaluate.scoring import evaluate_scenes
+from roomflow.fit.pipeline import FitParams
+from roomflow.fit.synthetic import Corruption, instances_from_scene, room_cloud
+from roomflow.formats.cloud import make_cloud, save_cloud
+from roomflow.progress import Progress
+from roomflow.stages import StageContext, get_stage
+
+
+def _run(tmp_path: Path, truth: Scene, corruption: Corruption, **params):
+    instances = instances_from_scene(truth, corruption, seed=11).write(tmp_path / "instances", corruption.spacing_m)
+    cloud = tmp_path / "cloud.npy"
+    save_cloud(cloud, make_cloud(room_cloud(truth.shell, spacing_m=0.04, floaters=3000, seed=4).astype(np.float32)))
+    ctx = StageContext("fit", {"instances": instances, "cloud": cloud}, tmp_path / "work", Progress("fit", False),
+                       logging.getLogger("test"))
+    outputs = get_stage("fit").func(ctx, FitParams(**params))
+    return outputs, Scene.model_validate_json(outputs["scene"].read_text())
+
+
+def test_tiny_preset_meets_the_targets(tmp_path):
+    from roomflow.synth.layout import build_room
+    from roomflow.synth.spec import preset_spec
+
+    truth = build_room(preset_spec("tiny")).scene
+    outputs, scene = _run(tmp_path, truth, Corruption(leg_cut_fraction=0.5, floaters_per_object=3), write_stl=True)
+    report = evaluate_scenes(truth, scene)
+    chair, table = report.categories["chair"], report.categories["table"]
+    assert chair.count_error == 0 and table.count_error == 0
+    assert chair.centre_error_cm.median <= 3 and chair.centre_error_cm.p95 <= 8
+    assert max(m.yaw_error_deg for m in chair.matches) <= 10
+    assert table.size_error_cm.max <= 3
+    assert report.shell.max_abs_error_pct <= 1
+    for kind in ("supply", "exhaust"):
+        assert report.patches[kind].count_error == 0 and report.patches[kind].centre_error_cm.max <= 10
+    assert [c.name for c in scene.configurations] == ["empty", "chairs", "chairs+tables", "furnished"]
+    assert len(scene.monitors) == 1 and scene.monitors[0].position[2] == pytest.approx(1.1)
+    summary = json.loads(outputs["summary"].read_text())
+    assert summary["counts"]["chair"] == 4 and summary["counts"]["table"] == 1
+    stls = sorted(p.name for p in outputs["stl"].iterdir())
+    assert "furniture.stl" in stls and len(stls) == len(scene.objects) + 1
+
+
+def test_small_tiered_room_counts_each_split_chair_once(tmp_path):
+    tiers = [Tier(axis="y", start=2.0, end=3.0, floor_z=0.3), Tier(axis="y", start=3.0, end=4.5, floor_z=0.6)]
+    shell = RoomShell(kind="tiered", size=(4.0, 4.5, 3.5), tiers=tiers)
+    objects = [SceneObject(id=f"c{r}{k}", category="chair", template_id="chair-sled",
+                           pose=Pose(position=(0.9 + 0.75 * k, y, z), yaw_deg=-90.0 + 3 * k), size=(0.5, 0.5, 0.9))
+               for r, (y, z) in enumerate(((1.2, 0.0), (2.5, 0.3), (3.6, 0.6))) for k in range(3)]
+    truth = Scene(shell=shell, objects=objects,
+                  patches=[VentPatch(id="s", kind="supply", centre=(2.0, 2.0), size=(0.6, 0.6))])
+    _, scene = _run(tmp_path, truth, Corruption(split_seat_back_fraction=0.5))
+    report = evaluate_scenes(truth, scene)
+    assert scene.shell.kind == "tiered" and len(scene.shell.tiers) == 2
+    assert report.categories["chair"].count_error == 0
+    assert report.categories["chair"].centre_error_cm.max <= 8
+    assert [m.label for m in scene.monitors] == ["front", "middle", "back"]
+
+
+def _write(folder: Path, category: str, points: np.ndarray, labels: np.ndarray) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    np.savez(folder / f"{category}.npz", points=points.astype(np.float32),
+             colors=np.zeros((len(points), 3), np.uint8), labels=labels.astype(np.int32))
+    (folder / "instances.json").write_text(json.dumps({category: {"spacing_m": 0.01, "instances": []}}))
+    return folder
+
+
+@pytest.mark.parametrize("case, message", [
+    ("empty", "empty"), ("nan", "NaN"), ("unknown", "no template or rule"), ("missing", "instances.json")])
+def test_bad_inputs_raise_input_errors(tmp_path, case, message):
+    points = np.random.default_rng(0).uniform(0, 1, size=(100, 3))
+    if case == "empty":
+        folder = _write(tmp_path / "i", "chair", points, np.full(100, -1))
+    elif case == "nan":
+        points[7] = np.nan
+        folder = _write(tmp_path / "i", "chair", points, np.zeros(100))
+    elif case == "unknown":
+        folder = _write(tmp_path / "i", "sofa", points, np.zeros(100))
+    else:
+        folder = tmp_path / "nothing"
+        folder.mkdir()
+    cloud = tmp_path / "cloud.npy"
+    save_cloud(cloud, make_cloud(room_cloud(RoomShell(size=(3.0, 3.0, 2.5)), spacing_m=0.1).astype(np.float32)))
+    ctx = StageContext("fit", {"instances": folder, "cloud": cloud}, tmp_path / "work", Progress("fit", False),
+                       logging.getLogger("test"))
+    with pytest.raises(InputError, match=message):
+        get_stage("fit").func(ctx, FitParams())
+    assert not (tmp_path / "work" / "outputs" / "scene.json").exists()
