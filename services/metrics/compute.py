@@ -49,7 +49,7 @@ def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0
     info, name = results.info, results.info.configuration
     volume, flow = info.volume_m3, info.supply_flow_m3s
     tau_n = volume / flow
-    warnings: list[str] = []
+    warnings: list[str] = list(results.notes)
 
     probe_times = results.probes.column("time_s")
     monitors = []

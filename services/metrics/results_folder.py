@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -53,10 +53,11 @@ class SolveResults:
     probes: Table
     volume_average: Table
     outlet_flux: Table
-    slices: dict[str, Table]  # 'horizontal' / 'vertical' -> x,y,z,Ux,Uy,Uz (absent ones left out)
+    slices: dict[str, Table]  # 'horizontal' / 'vertical' -> x,y,z,Ux,Uy,Uz (absent or empty ones left out)
+    notes: list[str] = field(default_factory=list)  # what was left out, for the report's warnings
 
 
-def read_table(path: Path, required: list[str], what: str) -> Table:
+def read_table(path: Path, required: list[str], what: str, min_rows: int = 2) -> Table:
     """A numeric CSV with a header row; the error names the file and what is missing."""
     if not path.is_file():
         raise InputError(f"{what}: {path.name} is missing in {path.parent}",
@@ -67,12 +68,15 @@ def read_table(path: Path, required: list[str], what: str) -> Table:
     if missing:
         raise InputError(f"{what}: {path.name} has no column {missing[0]!r} (columns: {', '.join(header)})",
                          hint="re-run the solve stage; the results layout is time_s first, one column per series")
-    try:
-        values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    except ValueError as error:
-        raise InputError(f"{what}: {path.name} has a non-numeric value ({error})",
-                         hint="re-run the solve stage; a diverged run can write NaN or garbage") from error
-    if values.shape[0] < 2 or values.shape[1] != len(header):
+    if not path.read_text().strip().partition("\n")[2].strip():
+        values = np.empty((0, len(header)))
+    else:
+        try:
+            values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        except ValueError as error:
+            raise InputError(f"{what}: {path.name} has a non-numeric value ({error})",
+                             hint="re-run the solve stage; a diverged run can write NaN or garbage") from error
+    if values.shape[0] < min_rows or values.shape[1] != len(header):
         raise InputError(f"{what}: {path.name} has {values.shape[0]} rows of {values.shape[1]} values "
                          f"for {len(header)} columns", hint="the scalar run needs at least two samples")
     if not np.all(np.isfinite(values)):
@@ -98,9 +102,12 @@ def load_results(folder: Path, name: str) -> SolveResults:
     flux = read_table(folder / "outlet_flux.csv", ["time_s", "total"], name)
     if len(probes.columns) < 2:
         raise InputError(f"{name}: probes.csv has no monitor columns", hint="the scene needs at least one monitor")
-    slices = {}
+    slices, notes = {}, []
     for plane in ("horizontal", "vertical"):
         path = folder / f"slice_{plane}.csv"
-        if path.is_file():
-            slices[plane] = read_table(path, ["x", "y", "z", "Ux", "Uy", "Uz"], name)
-    return SolveResults(folder, info, probes, volume, flux, slices)
+        table = read_table(path, ["x", "y", "z", "Ux", "Uy", "Uz"], name, min_rows=0) if path.is_file() else None
+        if table is None or len(table.values) < 3:
+            notes.append(f"slice_{plane}.csv is {'missing' if table is None else 'empty'}: no {plane} slice plot")
+        else:
+            slices[plane] = table
+    return SolveResults(folder, info, probes, volume, flux, slices, notes)

@@ -70,6 +70,14 @@ def test_missing_or_broken_files_name_the_problem(tmp_path):
         load_results(folder, "results:empty")
 
 
+def test_an_empty_slice_is_left_out_with_a_note(tmp_path):
+    folder = write_results_folder(tmp_path / "r")
+    (folder / "slice_vertical.csv").write_text("x,y,z,Ux,Uy,Uz\n")
+    results = load_results(folder, "results:empty")
+    assert set(results.slices) == {"horizontal"}
+    assert any("slice_vertical.csv is empty" in w for w in configuration_metrics(results).warnings)
+
+
 def test_stage_writes_metrics_plots_and_report(tmp_path):
     store = open_store(tmp_path / "store")
     empty = write_results_folder(tmp_path / "empty", monitor_time_constants_s={"front": 300.0})

@@ -1,0 +1,56 @@
+"""IEA Annex 20 on its coarse mesh with real OpenFOAM (blockMesh + simpleFoam), via the CLI's writer."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from roomflow.solve.annex20 import Annex20Params, MESHES, block_mesh_dict
+from roomflow.solve.annex20_reference import measured_profile_x1
+from roomflow.solve.validate_annex20 import Annex20Summary, validate_annex20
+
+COARSE_RMSE_BOUND = 0.065  # measured here: 0.061 on the coarse mesh (2026-12-14)
+
+
+def test_inlet_turbulence_from_intensity_and_length_scale():
+    params = Annex20Params(inlet_turbulence_intensity=0.04, inlet_length_scale_over_slot=0.1)
+    assert params.inlet_k == pytest.approx(1.5 * (0.04 * 0.455) ** 2)
+    assert params.inlet_epsilon == pytest.approx(0.09 ** 0.75 * params.inlet_k ** 1.5 / (0.1 * 0.168))
+    assert params.reynolds == pytest.approx(0.455 * 0.168 / 1.5e-5)
+
+
+def test_block_mesh_puts_the_slot_and_the_outlet_on_the_right_walls():
+    entries = block_mesh_dict(Annex20Params(), MESHES["coarse"])
+    vertices = np.array(entries["vertices"])
+    patches = {p["__name__"]: p for p in entries["boundary"]}
+    inlet = vertices[list(patches["inlet"]["faces"][0])]
+    outlet = vertices[list(patches["outlet"]["faces"][0])]
+    assert np.allclose(inlet[:, 0], 0.0) and inlet[:, 1].min() == pytest.approx(3.0 - 0.168) and inlet[:, 1].max() == 3.0
+    assert np.allclose(outlet[:, 0], 9.0) and outlet[:, 1].min() == 0.0 and outlet[:, 1].max() == pytest.approx(0.48)
+    assert patches["frontAndBack"]["type"] == "empty" and len(patches["frontAndBack"]["faces"]) == 6
+
+
+@pytest.mark.slow
+def test_coarse_annex20_profile_and_outputs(tmp_path):
+    summary = validate_annex20(tmp_path, ["coarse"])
+    run = summary.meshes[0]
+    assert run.converged and run.iterations < summary.params.max_iterations
+    table = np.loadtxt(tmp_path / "profile_coarse_x1.0.csv", delimiter=",", skiprows=1)
+    y, u = table[:, 0], table[:, 1]
+    assert open(tmp_path / "profile_coarse_x1.0.csv").readline().strip() == "y_over_h,ux_over_uin"
+    assert np.interp(0.95, y, u) > 0.5  # the ceiling jet
+    assert np.interp(0.05, y, u) < -0.05  # the return flow along the floor
+    assert u.max() < 1.0 and y[np.argmax(u)] > 0.9
+    # continuity in 2D: the net flow through the section is the slot's, U_in h
+    assert np.trapezoid(u, y) == pytest.approx(0.056, rel=0.05)
+    assert run.rmse_x1 < COARSE_RMSE_BOUND
+    my, mu = measured_profile_x1()
+    assert run.rmse_x1 == pytest.approx(np.sqrt(np.mean((np.interp(my, y, u) - mu) ** 2)), rel=1e-3)
+    station2 = np.loadtxt(tmp_path / "profile_coarse_x2.0.csv", delimiter=",", skiprows=1)
+    assert np.interp(0.95, station2[:, 0], station2[:, 1]) > 0.3  # the jet still on the ceiling at x/H = 2
+    for name in ("annex20_x1.0.png", "annex20_x2.0.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+    saved = Annex20Summary.model_validate(json.loads((tmp_path / "summary.json").read_text()))
+    assert saved.meshes[0].rmse_x1 == run.rmse_x1 and "RMSE" in (tmp_path / "summary.html").read_text()
