@@ -4,7 +4,8 @@
 
 Per preset: scene generation time, renderer set-up time (meshes -> Open3D RaycastingScene,
 texture synthesis), and the mean render time of ``--frames`` frames along the walk (ray casting +
-shading, no file writing). Then, unless ``--full-frames 0``, a whole ``classroom-mixed`` capture
+shading, no file writing), as wall-clock seconds and as CPU seconds of this process (all
+threads; less sensitive to other people's jobs on a shared machine). Then, unless ``--full-frames 0``, a whole ``classroom-mixed`` capture
 (frames, depth, labels, video) is written to a temporary folder and timed end to end. Prints the
 machine's load average too: on a shared machine the timings scale with it.
 """
@@ -38,12 +39,13 @@ def bench_preset(name: str, width: int, frames: int, seed: int = 0) -> dict[str,
     setup_s = time.perf_counter() - tick
     poses = camera_path(room.scene.shell, spec.path, max(frames, 1), np.random.default_rng(seed), renderer.distance)
     renderer.render(*poses[0], width)  # warm-up: ray table for this width
-    tick = time.perf_counter()
+    tick, cpu = time.perf_counter(), time.process_time()
     for centre, rotation in poses[:frames]:
         renderer.render(centre, rotation, width)
     per_frame_s = (time.perf_counter() - tick) / frames
+    cpu_per_frame_s = (time.process_time() - cpu) / frames
     counts = Counter(o.category for o in room.scene.objects)
-    return {"generate_s": generate_s, "setup_s": setup_s, "per_frame_s": per_frame_s,
+    return {"generate_s": generate_s, "setup_s": setup_s, "per_frame_s": per_frame_s, "cpu_per_frame_s": cpu_per_frame_s,
             "chairs": counts.get("chair", 0), "tables": counts.get("table", 0),
             "occupants": len(room.scene.occupants), "supply": len(room.scene.supply_patches),
             "exhaust": len(room.scene.exhaust_patches), "markers": len(room.markers), "tiers": len(room.scene.shell.tiers),
@@ -72,7 +74,7 @@ def main(argv: list[str] | None = None) -> None:
           f"load average {os.getloadavg()[0]:.1f} at start")
     for name in args.presets:
         result = bench_preset(name, args.width, args.frames)
-        print(f"{name:<18} {result['per_frame_s']:6.2f} s/frame  (generate {result['generate_s']:.2f} s, set-up "
+        print(f"{name:<18} {result['per_frame_s']:6.2f} s/frame wall, {result['cpu_per_frame_s']:5.2f} CPU-s/frame  (generate {result['generate_s']:.2f} s, set-up "
               f"{result['setup_s']:.2f} s, {result['triangles']} triangles)  chairs {result['chairs']} tables "
               f"{result['tables']} occupants {result['occupants']} supply {result['supply']} exhaust {result['exhaust']} "
               f"markers {result['markers']} tiers {result['tiers']}")
