@@ -1,0 +1,162 @@
+"""nerf backends: nerfstudio files (transforms.json writer, export reader), voxel voting, oracle cloud,
+stereo pair geometry -- on data the tests make."""
+
+import json
+import logging
+import os
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from roomflow.contracts.capture import CaptureManifest, FrameRecord
+from roomflow.errors import BackendUnavailable, InputError
+from roomflow.formats.cloud import open_cloud, xyz_of
+from roomflow.geometry.equirect import equirect_rays
+from roomflow.geometry.rig import RigParams, truth_camera_set
+from roomflow.nerf.fusion import VoxelVotes
+from roomflow.nerf.nerfstudio_backend import crop_box, read_export, run_nerfstudio, write_transforms
+from roomflow.nerf.stereo import StereoParams, candidate_pairs, pair_depth, rectify_pair
+from roomflow.progress import Progress
+from roomflow.stages import StageContext, get_stage
+
+BOX = np.array([4.0, 3.0, 2.5])
+
+
+def box_depth(width: int, centre: np.ndarray, world_from_pano: np.ndarray) -> np.ndarray:
+    """Distance along each equirect ray from centre to the inside of the box [0, BOX]."""
+    rays = equirect_rays(width, width // 2) @ world_from_pano.T
+    with np.errstate(divide="ignore"):
+        hits = np.where(rays > 0, (BOX - centre) / rays, -centre / rays)
+    return np.min(np.where(np.isfinite(hits) & (hits > 0), hits, np.inf), axis=-1).astype(np.float32)
+
+
+def box_capture(folder: Path, width: int = 512, frames: int = 3) -> CaptureManifest:
+    """A synthetic capture of an empty box room with textured walls (truth depth and poses)."""
+    palette = (np.random.default_rng(0).random((4096, 3)) * 255).astype(np.uint8)
+    (folder / "frames").mkdir(parents=True)
+    (folder / "truth" / "depth").mkdir(parents=True)
+    records = []
+    for index in range(frames):
+        centre = np.array([1.5 + 0.3 * index, 1.5, 1.3])
+        down, forward = np.array([0, 0, -1.0]), np.array([1.0, 0, 0])
+        world_from_pano = np.column_stack([np.cross(down, forward), down, forward])
+        depth = box_depth(width, centre, world_from_pano)
+        hits = centre + depth[..., None] * (equirect_rays(width, width // 2) @ world_from_pano.T)
+        cells = np.floor(hits / 0.03).astype(np.int64)  # a texture fixed on the walls: 3 cm cells
+        image = palette[(cells[..., 0] * 73856093 ^ cells[..., 1] * 19349663 ^ cells[..., 2] * 83492791) % 4096]
+        cv2.imwrite(str(folder / f"frames/frame_{index:04d}.jpg"), image)
+        np.save(folder / f"truth/depth/frame_{index:04d}.npy", depth)
+        records.append(FrameRecord(index=index * 5, image=f"frames/frame_{index:04d}.jpg", centre=tuple(centre),
+                                   world_from_pano=world_from_pano.tolist(), depth=f"truth/depth/frame_{index:04d}.npy"))
+    manifest = CaptureManifest(width=width, height=width // 2, frames=records, video=None, truth_scene=None)
+    (folder / "capture.json").write_text(manifest.model_dump_json())
+    return manifest
+
+
+def run_stage(name: str, inputs: dict, work: Path, **params) -> dict:
+    spec = get_stage(name)
+    ctx = StageContext(stage=name, inputs=inputs, work_dir=work, progress=Progress(name, show_bar=False),
+                       log=logging.getLogger("test"))
+    return spec.func(ctx, spec.params_model(**params))
+
+
+def test_transforms_json_uses_opengl_camera_to_world(tmp_path):
+    cameras = truth_camera_set([(3, np.eye(3), np.array([1.0, 2.0, 1.5]))], RigParams(size_px=64))
+    document = write_transforms(cameras, "images/", tmp_path / "transforms.json")
+    assert json.loads((tmp_path / "transforms.json").read_text()) == document
+    for frame, view in zip(document["frames"], cameras.views):
+        c2w = np.asarray(frame["transform_matrix"])
+        np.testing.assert_allclose(c2w[:3, 3], view.centre, atol=1e-12)
+        np.testing.assert_allclose(-c2w[:3, 2], view.R[2], atol=1e-12)  # OpenGL looks down -z
+        np.testing.assert_allclose(c2w[:3, 1], -view.R[1], atol=1e-12)  # and y is up
+        assert frame["file_path"] == f"images/{view.image}" and frame["w"] == 64
+
+
+def test_export_reader_inverts_the_dataparser_transform(tmp_path):
+    import open3d as o3d
+
+    rng = np.random.default_rng(1)
+    world = rng.random((500, 3)) * BOX
+    angle = 0.7
+    rotation = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+    translation, scale = np.array([0.3, -1.2, 0.5]), 0.21
+    exported = scale * (world @ rotation.T + translation)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(exported))
+    cloud.colors = o3d.utility.Vector3dVector(np.full((500, 3), 0.5))
+    o3d.io.write_point_cloud(str(tmp_path / "point_cloud.ply"), cloud)
+    (tmp_path / "dataparser_transforms.json").write_text(json.dumps(
+        {"transform": np.hstack([rotation, translation[:, None]]).tolist(), "scale": scale}))
+    points, colors = read_export(tmp_path / "point_cloud.ply", tmp_path / "dataparser_transforms.json")
+    np.testing.assert_allclose(points, world, atol=1e-5)
+    assert colors.dtype == np.uint8 and np.all(colors == 128)
+    assert crop_box(points, np.zeros(3), BOX / 2, 0.0).sum() == np.all(world <= BOX / 2, axis=1).sum()
+
+
+def test_nerfstudio_without_ns_train_names_the_fallback(tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))
+    cameras = truth_camera_set([(0, np.eye(3), np.zeros(3))], RigParams(size_px=32))
+    with pytest.raises(BackendUnavailable) as raised:
+        run_nerfstudio(cameras, tmp_path, tmp_path / "work", get_stage("nerf").params_model().nerfstudio)
+    assert "--backend nerf=stereo" in str(raised.value)
+
+
+def test_voxel_votes_keep_surfaces_seen_twice_and_drop_single_map_floaters():
+    rng = np.random.default_rng(2)
+    wall = np.column_stack([rng.random(4000) * 2, rng.random(4000) * 2, np.full(4000, 1.005)])
+    votes = VoxelVotes(0.01, reduce_every=5000)
+    for _ in range(3):
+        floaters = rng.random((50, 3)) * 2 + np.array([0, 0, 2])
+        votes.add_map(np.concatenate([wall, floaters]), np.full((4050, 3), 200, np.uint8))
+    xyz, rgb, maps = votes.result(min_maps=2)
+    assert np.all(xyz[:, 2] < 1.01) and len(xyz) > 0.9 * len(np.unique(np.floor(wall / 0.01), axis=0))
+    assert np.all(rgb == 200) and np.all(maps == 3)
+
+
+def test_oracle_cloud_matches_truth_and_adds_the_requested_noise(tmp_path):
+    box_capture(tmp_path / "cap")
+    cameras = truth_camera_set([(0, np.eye(3), np.ones(3))], RigParams(size_px=32))
+    (tmp_path / "cameras.json").write_text(cameras.model_dump_json())
+    inputs = {"cameras": tmp_path / "cameras.json", "capture": tmp_path / "cap"}
+    clean = run_stage("nerf", inputs, tmp_path / "w1", backend="oracle", oracle={"pixel_stride": 4})
+    report = json.loads(clean["report"].read_text())
+    assert report["truth"]["raw"]["median_m"] < 1e-3  # frame 0 only, exact depth
+    noisy = run_stage("nerf", inputs, tmp_path / "w2", backend="oracle",
+                      oracle={"pixel_stride": 4, "noise_m": 0.02, "floater_share": 0.1})
+    noisy_truth = json.loads(noisy["report"].read_text())["truth"]["raw"]
+    assert 0.005 < noisy_truth["median_m"] < 0.03 and 0.08 < 1 - noisy_truth["within_5cm"] < 0.2
+    xyz = xyz_of(open_cloud(noisy["cloud"]))
+    assert np.all(xyz > -0.2) and np.all(xyz < BOX + 0.2)
+    with pytest.raises(InputError, match="needs the synthetic capture"):
+        run_stage("nerf", {"cameras": tmp_path / "cameras.json"}, tmp_path / "w3", backend="oracle")
+
+
+def test_stereo_pair_on_truth_cameras_measures_depth_and_rejects_wrong_poses(tmp_path):
+    manifest = box_capture(tmp_path / "cap", width=1024)
+    rig = RigParams(size_px=256)
+    out = run_stage("sfm", {"frames": _frames(tmp_path, manifest), "capture": tmp_path / "cap"}, tmp_path / "sfm",
+                    backend="oracle", rig=rig.model_dump())
+    from roomflow.nerf.stage import load_cameras
+
+    cameras = load_cameras(out["cameras"])
+    sparse = xyz_of(open_cloud(out["sparse"])).astype(float)
+    params = StereoParams()
+    pairs = candidate_pairs(cameras, params)
+    assert pairs and all(a.frame_index < b.frame_index for a, b in pairs)
+    left, right = pairs[0]
+    result = pair_depth(left, right, out["views"], sparse, params)
+    assert result is not None and result.agree_share > 0.9 and result.median_error < 0.01
+    # a pose wrong by 10 cm sideways: the sparse check must see it
+    shifted = right.model_copy(update={"translation": tuple(right.t + right.R @ np.array([0.0, 0.0, 0.0]) +
+                                                           np.array([0.1, 0.0, 0.0]))})
+    wrong = pair_depth(left, shifted, out["views"], sparse, params)
+    assert wrong is None or wrong.agree_share < params.min_agree_share
+    image = cv2.imread(str(out["views"] / left.image))
+    rect_l, rect_r, K, rect = rectify_pair(left, right, image, image)
+    assert rect_l.shape == image.shape and np.allclose(rect @ rect.T, np.eye(3))
+
+
+def _frames(tmp_path: Path, manifest: CaptureManifest) -> Path:
+    out = run_stage("ingest", {"capture": tmp_path / "cap"}, tmp_path / "ingest")
+    return out["frames"]
