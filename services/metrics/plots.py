@@ -27,13 +27,16 @@ def plot_decay_curves(results: SolveResults, figures: ConfigurationMetrics, path
     times = results.probes.column("time_s")
     for monitor in figures.monitors:
         t, c = with_initial_sample(times, results.probes.column(monitor.monitor_id))
-        line, = ax.plot(t, c / c[0], label=f"{monitor.monitor_id}" + (f" ({monitor.label})" if monitor.label else ""))
+        t50 = "t50 -" if monitor.t50_s is None else f"t50 {monitor.t50_s:.1f} s"
+        name = monitor.monitor_id + (f" ({monitor.label})" if monitor.label else "")
+        line, = ax.plot(t, c / c[0], label=f"{name}: {t50}")
         if monitor.t50_s is not None:
             ax.plot([monitor.t50_s], [0.5], "o", color=line.get_color())
-            ax.annotate(f"t50 {monitor.t50_s:.0f} s", (monitor.t50_s, 0.5), textcoords="offset points",
-                        xytext=(6, 6), fontsize=8, color=line.get_color())
+            ax.axvline(monitor.t50_s, color=line.get_color(), lw=0.6, ls="--")
     t, c = with_initial_sample(results.volume_average.column("time_s"), results.volume_average.column("C_mean"))
-    ax.plot(t, c / c[0], "k--", lw=1.2, label="volume average")
+    mean_t50 = figures.volume_average.t50_s
+    ax.plot(t, c / c[0], "k--", lw=1.2,
+            label="volume average: " + ("t50 -" if mean_t50 is None else f"t50 {mean_t50:.1f} s"))
     ax.plot(t, np.exp(-t / figures.nominal_time_constant_s), ":", color="grey", lw=1,
             label=f"well mixed, tau_n = {figures.nominal_time_constant_s:.0f} s")
     ax.axhline(0.5, color="grey", lw=0.5)
@@ -46,6 +49,18 @@ def plot_decay_curves(results: SolveResults, figures: ConfigurationMetrics, path
     return path
 
 
+def _masked_triangulation(a: np.ndarray, b: np.ndarray, stretch: float = 3.0):
+    """Delaunay triangles of the slice's cell centres, without those bridging solids (any edge
+    longer than ``stretch`` x the median edge: furniture and people leave holes in the slice)."""
+    from matplotlib.tri import Triangulation
+
+    triangulation = Triangulation(a, b)
+    corners = np.stack([a[triangulation.triangles], b[triangulation.triangles]], axis=-1)
+    edges = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=-1).max(axis=1)
+    triangulation.set_mask(edges > stretch * np.median(edges))
+    return triangulation
+
+
 def plot_velocity_slice(table: Table, title: str, path: Path) -> Path:
     """|U| (m/s) on a planar slice; the plane's normal is the coordinate with the least spread."""
     plt = _pyplot()
@@ -56,7 +71,8 @@ def plot_velocity_slice(table: Table, title: str, path: Path) -> Path:
     names = "xyz"
     fig, ax = plt.subplots(figsize=(6.5, 4.8), dpi=110)
     try:
-        artist = ax.tricontourf(xyz[:, first], xyz[:, second], speed, levels=20, cmap="viridis")
+        artist = ax.tricontourf(_masked_triangulation(xyz[:, first], xyz[:, second]), speed, levels=20,
+                                cmap="viridis")
     except (ValueError, RuntimeError):  # too few or collinear points for a triangulation
         artist = ax.scatter(xyz[:, first], xyz[:, second], c=speed, s=6, cmap="viridis")
     fig.colorbar(artist, ax=ax, label="|U| (m/s)")
