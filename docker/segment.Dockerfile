@@ -2,7 +2,8 @@
 # through onnxruntime-gpu). Weights are never downloaded by the image: mount them at /models and
 # set the stage param sam3_checkpoint (e.g. /models/sam3.pt). Needs an NVIDIA GPU node.
 # Build from the repository root:  docker build -f docker/segment.Dockerfile -t roomflow/segment:latest .
-FROM nvidia/cuda:12.4.1-cudnn-runtime-ubuntu22.04
+# SAM 3 wants torch >= 2.7 on CUDA >= 12.6 (its README); it installs on Python 3.11 (requires-python >= 3.8)
+FROM nvidia/cuda:12.6.3-cudnn-runtime-ubuntu22.04
 
 ENV DEBIAN_FRONTEND=noninteractive \
     PYTHONDONTWRITEBYTECODE=1 \
@@ -18,8 +19,8 @@ RUN apt-get update \
 ENV PATH=/opt/venv/bin:$PATH
 
 RUN pip install --upgrade pip setuptools wheel \
- && pip install torch==2.5.1 torchvision==0.20.1 --index-url https://download.pytorch.org/whl/cu124 \
- && pip install "git+https://github.com/facebookresearch/sam3.git"
+ && pip install torch==2.7.0 torchvision==0.22.0 --index-url https://download.pytorch.org/whl/cu126 \
+ && pip install "git+https://github.com/facebookresearch/sam3.git@0b36830959d77a32bb48851cd84567e93dd3e591"
 
 WORKDIR /opt/roomflow
 COPY pyproject.toml README.md ./
