@@ -11,26 +11,34 @@ ENV DEBIAN_FRONTEND=noninteractive \
     TCNN_CUDA_ARCHITECTURES="80;86;89;90" \
     TORCH_CUDA_ARCH_LIST="8.0;8.6;8.9;9.0"
 
-# Python 3.11 (Ubuntu 22.04 universe) in a venv; build tools for tiny-cuda-nn; open3d/OpenCV runtime libs
+# Python 3.11 (Ubuntu 22.04 universe); build tools for tiny-cuda-nn; open3d/OpenCV runtime libraries
 RUN apt-get update \
  && apt-get install -y --no-install-recommends python3.11 python3.11-venv python3.11-dev build-essential git \
       ninja-build libusb-1.0-0 libgl1 libglib2.0-0 libgomp1 ffmpeg tini \
- && rm -rf /var/lib/apt/lists/* \
- && python3.11 -m venv /opt/venv
-ENV PATH=/opt/venv/bin:$PATH
+ && rm -rf /var/lib/apt/lists/*
 
-# CUDA 12.4 torch first, so nerfstudio does not pull a CPU build
-RUN pip install --upgrade pip setuptools wheel \
- && pip install torch==2.4.1 torchvision==0.19.1 --index-url https://download.pytorch.org/whl/cu124 \
- && pip install nerfstudio==1.1.5 \
- && pip install "git+https://github.com/NVlabs/tiny-cuda-nn/#subdirectory=bindings/torch"
+# nerfstudio pins old opencv/protobuf, so it gets its own venv; the stage calls its CLIs
+# (ns-train, ns-export) as subprocesses, found on PATH. CUDA 12.4 torch first, so nerfstudio
+# does not pull a CPU build.
+RUN python3.11 -m venv /opt/nerfstudio \
+ && /opt/nerfstudio/bin/pip install --upgrade pip setuptools wheel \
+ && /opt/nerfstudio/bin/pip install torch==2.4.1 torchvision==0.19.1 --index-url https://download.pytorch.org/whl/cu124 \
+ && /opt/nerfstudio/bin/pip install nerfstudio==1.1.5 \
+ && PATH=/opt/nerfstudio/bin:$PATH /opt/nerfstudio/bin/pip install --no-build-isolation \
+      "git+https://github.com/NVlabs/tiny-cuda-nn/#subdirectory=bindings/torch" \
+ && mkdir -p /opt/ns-bin && ln -s /opt/nerfstudio/bin/ns-* /opt/ns-bin/
+
+# roomflow in its own venv; only the ns-* entry points of the nerfstudio venv are on PATH
+RUN python3.11 -m venv /opt/venv
+ENV PATH=/opt/venv/bin:/opt/ns-bin:$PATH
 
 WORKDIR /opt/roomflow
 COPY pyproject.toml README.md ./
 COPY shared/ shared/
 COPY services/ services/
 COPY proto/ proto/
-RUN pip install . && roomflow stages | grep -q "^nerf\b"
+RUN pip install --upgrade pip setuptools wheel && pip install . \
+ && roomflow stages | grep -q "^nerf\b" && command -v ns-train && command -v ns-export
 
 RUN useradd --create-home --uid 1000 roomflow && mkdir -p /work && chown roomflow /work
 USER roomflow
