@@ -13,7 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from roomflow.bus.subjects import dead_subject, result_subject
+from roomflow.bus.subjects import dead_subject, progress_subject, result_subject
 from roomflow.bus.worker import Worker, WorkerConfig, backoff_delay
 from roomflow.contracts.job import StageJob, StageResult
 from roomflow.errors import StoreError
@@ -47,8 +47,11 @@ class FakeJetStream:
 
 
 class FakeCore:
+    def __init__(self) -> None:
+        self.published: list[tuple[str, dict]] = []
+
     async def publish(self, subject: str, payload: bytes) -> None:
-        pass
+        self.published.append((subject, json.loads(payload)))
 
 
 @pytest.fixture()
@@ -82,13 +85,20 @@ def _kinds(log: list) -> list[str]:
 def test_ok_publishes_the_result_then_acks_with_heartbeats_meanwhile(setup):
     make, cloud, log = setup
     worker = make()
-    asyncio.run(worker.handle(FakeMessage(_job(cloud, passes=20, voxel_m=0.01).model_dump_json().encode(), 1, log)))
+
+    async def handle_and_let_progress_publish() -> None:
+        await worker.handle(FakeMessage(_job(cloud, passes=20, voxel_m=0.01).model_dump_json().encode(), 1, log))
+        await asyncio.sleep(0.05)  # progress publishes are scheduled on the loop from the job thread
+
+    asyncio.run(handle_and_let_progress_publish())
     assert _kinds(log) == [f"publish:{result_subject('r1')}", "ack"]
     published = log[[e[0] for e in log].index("publish")]
     assert published[2]["ok"] and published[2]["outputs"]["cloud"]["sha256"]
     assert published[3] == {"Nats-Msg-Id": "result-j1"}
     assert ("in_progress",) in log, "heartbeats while the job ran"
     assert worker.metrics.done.labels("voxeldown")._value.get() == 1
+    progress = [update for subject, update in worker.nc.published if subject == progress_subject("r1", "j1")]
+    assert progress and progress[-1]["fraction"] == 1.0 and progress[-1]["message"] == "passes 20/20"
 
 
 def test_input_error_is_dead_lettered_with_a_failed_result_and_termed(setup):
