@@ -59,6 +59,36 @@ def run_preset(preset: str, seed: int = 0) -> dict:
             "chairs": sum(o.category == "chair" for o in truth.objects), "yaw_errors": yaw_errors, "report": report}
 
 
+def bench_healing(chairs: int = 100, points_per_chair: int = 50_000) -> None:
+    """Healing time for ``chairs`` chairs of ~50k points with 3 cut-off leg fragments each (METHOD.md: 133 s)."""
+    from roomflow import assets
+    from roomflow.fit.healing import heal
+    from roomflow.fit.sizing import NominalSize
+
+    rng = np.random.default_rng(0)
+    mesh = assets.template_mesh("chair-four-leg")
+    base, _ = assets.sample_surface_points(mesh, np.sqrt(mesh.area / points_per_chair), rng)
+    low = base[:, 2] < 0.1
+    legs = base[low]
+    from scipy.cluster.vq import kmeans2
+
+    _, leg_labels = kmeans2(legs[:, :2], 4, minit="++", seed=1)
+    body = base[~low & (base[:, 2] >= 0.105)]
+    fragments = []
+    for index in range(chairs):
+        offset = np.array([0.8 * (index % 10), 0.9 * (index // 10), 0.0])
+        fragments.append(Fragment(body + offset, np.zeros((len(body), 3), np.uint8), [len(fragments)]))
+        for leg in range(3):  # three of the four legs cut off; the fourth stays in the body's component
+            part = legs[leg_labels == leg] + offset
+            fragments.append(Fragment(part, np.zeros((len(part), 3), np.uint8), [len(fragments)]))
+    total = sum(len(f) for f in fragments)
+    started = time.perf_counter()
+    healed = heal(fragments, NominalSize(0.45, 0.45, 0.85), 0.023, 0.005, 0.1)
+    elapsed = time.perf_counter() - started
+    print(f"healing: {chairs} chairs, {len(fragments)} fragments, {total / 1e6:.1f} M points -> "
+          f"{len(healed)} objects in {elapsed:.2f} s (reference: 133 s)")
+
+
 def bench_fit(presets: tuple[str, ...] = ("tiny", "classroom-chairs")) -> None:
     """Fit time per chair and per room (this machine, CPU), with the accuracy table."""
     for preset in presets:
@@ -72,5 +102,14 @@ def bench_fit(presets: tuple[str, ...] = ("tiny", "classroom-chairs")) -> None:
                   f"max {errors.max():.2f}, within 10 deg {np.mean(errors <= 10) * 100:.1f} %")
 
 
+def main(quick: bool = False) -> None:
+    """`make bench` entry: healing speed, then per-chair / per-room fit time with accuracy."""
+    bench_healing(20 if quick else 100)
+    bench_fit(("tiny",) if quick else ("tiny", "classroom-chairs"))
+
+
 if __name__ == "__main__":
-    bench_fit(tuple(sys.argv[1:]) or ("tiny", "classroom-chairs"))
+    if sys.argv[1:] == ["healing"]:
+        bench_healing()
+    else:
+        bench_fit(tuple(sys.argv[1:]) or ("tiny", "classroom-chairs"))

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from roomflow.fit.fragments import Fragment
-from roomflow.fit.registration import (Target, angle_difference_deg, prepare_target, register_upright,
+from roomflow.fit.registration import (angle_difference_deg, prepare_target, register_upright,
                                        sample_template)
 from roomflow.fit.sizing import NominalSize
 from roomflow.fit.templates import template_info, template_mesh

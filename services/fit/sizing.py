@@ -9,6 +9,7 @@ nominal along a footprint axis) is split along its long axis into ``k`` single-o
 from __future__ import annotations
 
 from dataclasses import dataclass
+import warnings
 from enum import StrEnum
 
 import numpy as np
@@ -65,7 +66,11 @@ def split_along_long_axis(fragment: Fragment, k: int) -> list[Fragment]:
     coordinate = fragment.points[:, :2] @ axis
     low, high = coordinate.min(), coordinate.max()
     init = low + (np.arange(k) + 0.5) * (high - low) / k
-    _, labels = kmeans2(coordinate[:, None], init[:, None], minit="matrix", iter=30)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # an empty cluster: handled below
+        _, labels = kmeans2(coordinate[:, None], init[:, None], minit="matrix", iter=30)
+    if len(np.unique(labels)) < k:  # k-means lost a segment: fall back to equal bins
+        labels = np.minimum(((coordinate - low) / (high - low) * k).astype(int), k - 1)
     segments = []
     for label in range(k):
         chosen = labels == label

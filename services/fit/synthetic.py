@@ -34,7 +34,7 @@ class Corruption:
 
 
 def object_mesh(obj: SceneObject) -> trimesh.Trimesh:
-    """Room-frame mesh of a scene object (asset library when present, else the fit fallbacks)."""
+    """Room-frame mesh of a scene object (asset library)."""
     from roomflow import assets
 
     return assets.object_mesh(obj)
@@ -99,12 +99,11 @@ def instances_from_scene(truth: Scene, corruption: Corruption = Corruption(), se
         if obj.category == "chair" and rng.random() < corruption.split_seat_back_fraction:
             parts = _split_chair(points, floor_z, 0.06)
         elif obj.category == "chair" and rng.random() < corruption.leg_cut_fraction:
-            low = points[:, 2] - floor_z < 0.12
+            low = points[:, 2] - floor_z < 0.12  # leg ends, detached by removing a thin slab above them
             cut = points[low]
-            cut[:, 2] -= 0.0  # detached by removing a thin slab above the cut
             slab = (points[:, 2] - floor_z >= 0.12) & (points[:, 2] - floor_z < 0.12 + corruption.leg_cut_gap_m)
             body = points[~low & ~slab]
-            parts = [body] + _legs(cut, obj)
+            parts = [body] + _legs(cut)
         for part in parts:
             if corruption.floaters_per_object:
                 centre = part.mean(axis=0)
@@ -119,7 +118,7 @@ def instances_from_scene(truth: Scene, corruption: Corruption = Corruption(), se
     return result
 
 
-def _legs(points: np.ndarray, obj: SceneObject) -> list[np.ndarray]:
+def _legs(points: np.ndarray) -> list[np.ndarray]:
     """Split the cut-off bottom of a chair into one fragment per leg (xy clusters)."""
     if len(points) < 4:
         return [points] if len(points) else []

@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 import pytest
 
 from roomflow.fit.chair_fit import Placement
