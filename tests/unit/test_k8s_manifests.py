@@ -105,13 +105,17 @@ def test_references_resolve(manifests):
     by_kind: dict[str, set[str]] = {}
     for _, doc in manifests:
         by_kind.setdefault(doc["kind"], set()).add(doc["metadata"]["name"])
-    config = next(doc for _, doc in manifests if doc["kind"] == "ConfigMap" and doc["metadata"]["name"] == "roomflow-config")
+    config = next(doc for _, doc in manifests
+                  if doc["kind"] == "ConfigMap" and doc["metadata"]["name"] == "roomflow-config")
     secret = next(doc for _, doc in manifests if doc["kind"] == "Secret")
     assert {"ROOMFLOW_S3_ACCESS_KEY", "ROOMFLOW_S3_SECRET_KEY"} <= set(secret["stringData"])
     for name, doc in _workers(manifests).items():
         container = doc["spec"]["template"]["spec"]["containers"][0]
         for source in container["envFrom"]:
-            kind, ref = ("ConfigMap", source["configMapRef"]) if "configMapRef" in source else ("Secret", source["secretRef"])
+            if "configMapRef" in source:
+                kind, ref = "ConfigMap", source["configMapRef"]
+            else:
+                kind, ref = "Secret", source["secretRef"]
             assert ref["name"] in by_kind[kind], f"{name}: {kind} {ref['name']}"
         for variable in re.findall(r"\$\((\w+)\)", " ".join(container["args"])):
             assert variable in config["data"], f"{name}: $({variable}) is not in roomflow-config"
