@@ -42,7 +42,7 @@ def plot_decay_curves(results: SolveResults, figures: ConfigurationMetrics, path
     ax.axhline(0.5, color="grey", lw=0.5)
     ax.set(xlabel="time since release t (s)", ylabel="C* = C / C0", ylim=(0, 1.05),
            title=f"{figures.configuration}: decay, {figures.air_changes_per_hour:.2f} ACH")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
