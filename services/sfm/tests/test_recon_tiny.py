@@ -1,0 +1,75 @@
+"""ingest -> sfm -> nerf on the synthetic `tiny` capture with real pycolmap and real SGBM, against truth."""
+
+import json
+import logging
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from roomflow.errors import InputError
+from roomflow.progress import Progress
+from roomflow.stages import StageContext, get_stage
+
+
+def run_stage(name: str, inputs: dict, work: Path, **params) -> dict:
+    spec = get_stage(name)
+    ctx = StageContext(stage=name, inputs=inputs, work_dir=work, progress=Progress(name, show_bar=False),
+                       log=logging.getLogger("test"))
+    return spec.func(ctx, spec.params_model(**params))
+
+
+@pytest.fixture(scope="module")
+def tiny_capture(tmp_path_factory) -> Path:
+    synth = pytest.importorskip("roomflow.synth.generate")
+    out = tmp_path_factory.mktemp("tiny") / "capture"
+    synth.synthesize(synth.SynthParams(preset="tiny", frames=8, width=1024, video=False, seed=0), out)
+    return out
+
+
+@pytest.mark.slow
+def test_colmap_and_stereo_meet_the_accuracy_targets_on_tiny(tiny_capture, tmp_path):
+    frames = run_stage("ingest", {"capture": tiny_capture}, tmp_path / "ingest")["frames"]
+    sfm = run_stage("sfm", {"frames": frames, "capture": tiny_capture}, tmp_path / "sfm", rig={"size_px": 400})
+    report = json.loads(sfm["report"].read_text())
+    assert report["registered_share"] >= 0.98
+    assert report["truth"]["centre_error_max_m"] < 0.02
+    assert report["scale"]["source"] == "markers" and len(report["scale"]["markers"]) >= 3
+    assert report["scale"]["markers_scale_error"] < 0.01
+    assert report["truth"]["scale_error"] < 0.01  # the metric frame as applied (markers)
+    assert report["truth"]["fit_rotation_deg"] < 1.0  # levelled and Manhattan-aligned like the truth
+    assert report["truth"]["centre_error_raw_median_m"] < 0.05  # origin at the room's minimum corner
+    cameras = json.loads(sfm["cameras"].read_text())
+    assert cameras["frame"] == "room" and cameras["room_from_sfm"] is not None
+    assert {v["image"] for v in cameras["views"]} <= {p.name for p in sfm["views"].iterdir()}
+    nerf = run_stage("nerf", {"cameras": sfm["cameras"], "views": sfm["views"], "sparse": sfm["sparse"],
+                              "capture": tiny_capture}, tmp_path / "nerf", stereo={"neighbours": 2})
+    dense = json.loads(nerf["report"].read_text())
+    assert dense["stereo"]["accepted"] >= 5 and dense["stereo"]["rejected"] >= 1  # rejection is exercised
+    assert dense["points"] > 10_000
+    assert dense["truth"]["raw"]["median_m"] < 0.02 and dense["truth"]["raw"]["within_5cm"] >= 0.9
+
+
+def test_oracle_sfm_gives_the_true_cameras(tiny_capture, tmp_path):
+    frames = run_stage("ingest", {"capture": tiny_capture}, tmp_path / "ingest", every_n=2, window=1)["frames"]
+    sfm = run_stage("sfm", {"frames": frames, "capture": tiny_capture}, tmp_path / "sfm", backend="oracle",
+                    rig={"size_px": 96})
+    report = json.loads(sfm["report"].read_text())
+    assert report["frames"] == 4 and report["truth"]["centre_error_raw_median_m"] < 1e-6
+    cameras = json.loads(sfm["cameras"].read_text())
+    assert sorted({v["frame_index"] for v in cameras["views"]}) == [0, 2, 4, 6]
+    manifest = json.loads((tiny_capture / "capture.json").read_text())
+    centre = np.asarray(manifest["frames"][2]["centre"])
+    view = next(v for v in cameras["views"] if v["frame_index"] == 2)
+    np.testing.assert_allclose(-np.asarray(view["rotation"]).T @ view["translation"], centre, atol=1e-9)
+
+
+def test_textureless_frames_are_an_input_error(tmp_path):
+    folder = tmp_path / "blank"
+    folder.mkdir()
+    for index in range(3):
+        cv2.imwrite(str(folder / f"f{index}.jpg"), np.full((128, 256, 3), 127, np.uint8))
+    frames = run_stage("ingest", {"capture": folder}, tmp_path / "ingest", min_relative_sharpness=0)["frames"]
+    with pytest.raises(InputError, match="textureless"):
+        run_stage("sfm", {"frames": frames}, tmp_path / "sfm", rig={"size_px": 64})
