@@ -16,6 +16,7 @@ from typing import Any
 
 from pydantic import BaseModel, Field
 
+from roomflow.errors import InputError
 from roomflow.metrics.model import MetricsReport
 from roomflow.solve.foam import TURBULENCE_MODELS
 
@@ -64,6 +65,9 @@ def turbulence_sensitivity(scene_path: Path, out_dir: Path, configuration: str =
     from roomflow.runner import PipelineSpec, Step, run_pipeline
     from roomflow.store import open_store
 
+    if not Path(scene_path).is_file():
+        raise InputError(f"validate turbulence: scene {scene_path} does not exist",
+                         hint="pass a scene.json (e.g. one written by `roomflow synth`)")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     store = open_store(store_path or out_dir / "store")
