@@ -478,11 +478,19 @@ class FoamLog:
     """What :func:`run_foam_app` read from a log: times, per-time initial residuals, wall time."""
 
     times: list[float] = field(default_factory=list)
+    stamps: list[float] = field(default_factory=list)  # perf_counter seconds at each ``Time =`` line
     residuals: list[dict[str, float]] = field(default_factory=list)
     lines: int = 0
     parse_seconds: float = 0.0
     wall_seconds: float = 0.0
     tail: list[str] = field(default_factory=list)
+
+    @property
+    def seconds_per_step(self) -> float:
+        """Mean wall seconds between consecutive ``Time =`` lines (start-up excluded; nan if < 2)."""
+        if len(self.stamps) < 2:
+            return float("nan")
+        return (self.stamps[-1] - self.stamps[0]) / (len(self.stamps) - 1)
 
     @property
     def final_residuals(self) -> dict[str, float]:
@@ -551,6 +559,7 @@ def run_foam_app(app: str, case_dir: Path, args: Sequence[str] = (), log_path: P
                     parsed.residuals.append(current)
                 current = {}
                 parsed.times.append(value)
+                parsed.stamps.append(tick)
                 if not math.isfinite(value):
                     failure = failure or f"time became {value}"
                 if progress is not None and end_time:

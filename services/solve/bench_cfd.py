@@ -1,0 +1,61 @@
+"""CFD benchmark: cells, seconds per SIMPLE iteration and per scalar step, serial and with 2 ranks,
+and our own overhead (case writing, log parsing, results) as a share of the solvers' time.
+
+Run: ``.venv/bin/python -m roomflow.solve.bench_cfd`` (prints one JSON line per run and a summary).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from roomflow.mesh.build import PRESETS, build_case
+from roomflow.mesh.sample_scenes import tiny_room_scene
+from roomflow.solve.pipeline import SolveParams, solve_case
+
+
+def bench_cfd(base_cell_m: float = 0.1, iterations: int = 200, scalar_steps: int = 100,
+              ranks: tuple[int, ...] = (1, 2)) -> list[dict]:
+    """Mesh the tiny furnished room once, then solve it with each rank count; one dict per run."""
+    root = Path(tempfile.mkdtemp(prefix="bench_cfd_"))
+    try:
+        started = time.perf_counter()
+        _, report = build_case(tiny_room_scene(), "occupants",
+                               PRESETS["coarse"].model_copy(update={"base_cell_m": base_cell_m}), root / "case")
+        mesh_seconds = time.perf_counter() - started
+        runs = []
+        for count in ranks:
+            params = SolveParams(iterations=iterations, scalar_dt_s=1.0, scalar_end_time_s=float(scalar_steps),
+                                 ranks=count)
+            info = solve_case(root / "case", params, root / f"work{count}", root / f"results{count}")
+            walls = info["wall_seconds"]
+            ours = walls["case_write"] + walls["log_parse"] + walls["results"]
+            solver = walls["simple"] + walls["scalar"]
+            runs.append({
+                "ranks": count, "cells": info["cells"], "mesh_seconds": round(mesh_seconds, 2),
+                "simple_iterations": iterations, "seconds_per_simple_iteration": info["seconds_per_simple_iteration"],
+                "us_per_cell_per_iteration": 1e6 * info["seconds_per_simple_iteration"] / info["cells"],
+                "scalar_steps": scalar_steps, "seconds_per_scalar_step": info["seconds_per_scalar_step"],
+                "simple_wall_s": walls["simple"], "scalar_wall_s": walls["scalar"],
+                "overhead_s": round(ours, 4), "overhead_share_of_solver": ours / solver,
+                "overhead_parts_s": {k: walls[k] for k in ("case_write", "log_parse", "results")},
+            })
+            print(json.dumps(runs[-1]), flush=True)
+        if len(runs) > 1:
+            base = runs[0]
+            for run in runs[1:]:
+                print(f"ranks {run['ranks']}: SIMPLE speed-up x{base['seconds_per_simple_iteration'] / run['seconds_per_simple_iteration']:.2f},"
+                      f" scalar speed-up x{base['seconds_per_scalar_step'] / run['seconds_per_scalar_step']:.2f}")
+        return runs
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    logging.basicConfig(level=logging.WARNING)
+    bench_cfd(*(float(a) if i == 0 else int(a) for i, a in enumerate(sys.argv[1:3])))
