@@ -66,9 +66,9 @@ class BoxScene:
         return distance, instance
 
     def sample_surfaces(self, spacing_m: float, rng: np.random.Generator,
-                        room_spacing_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                        room_spacing_m: float | None = None, room: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Points on every part face (area / spacing^2 each) and the room faces; (N,3), instance (N,)."""
-        boxes = [(np.zeros(3), np.asarray(self.room, float), 0, room_spacing_m or 2 * spacing_m)]
+        boxes = [(np.zeros(3), np.asarray(self.room, float), 0, room_spacing_m or 2 * spacing_m)] if room else []
         mins, maxs, ids = self.all_parts()
         boxes += [(low, high, object_id, spacing_m) for low, high, object_id in zip(mins, maxs, ids)]
         points, labels = [], []

@@ -66,9 +66,15 @@ def view_bits(masks_dir: Path, index: MaskIndex, view_name: str, categories: lis
             raise InputError(f"masks of {view_name}/{category} are {labels.shape}, index says "
                              f"{(view.height, view.width)}", hint="re-run segment")
         scores = np.asarray(view.scores.get(category, []), dtype=float)
-        kept_label = np.r_[False, scores >= index.score_threshold]  # label 0 = background
-        labels = np.minimum(labels, len(scores))
-        bits[:-1] |= (kept_label[labels.ravel()].astype(np.uint8) << bit)
+        if len(scores) and (scores >= index.score_threshold).all():
+            inside = labels.ravel() > 0  # the usual case: segment writes kept masks only
+        else:
+            kept_label = np.r_[False, scores >= index.score_threshold]  # label 0 = background
+            inside = kept_label[np.minimum(labels.ravel(), len(scores))]
+        if bit == 0:
+            bits[:-1] = inside
+        else:
+            bits[:-1] |= inside.view(np.uint8) << np.uint8(bit)
     return bits
 
 
@@ -109,7 +115,7 @@ def _band_keep(patch: np.ndarray, depth: np.ndarray, sigma: float, mad_floor: fl
 
 def lift_categories(cloud: np.ndarray, cameras: CameraSet, masks_dir: Path, index: MaskIndex,
                     rules: dict[str, CategoryRule], mad_floor: float, reference_px: int = 1200,
-                    block_points: int = 262_144, scratch: Path | None = None,
+                    block_points: int = 65_536, scratch: Path | None = None,
                     progress: Progress | None = None) -> LiftResult:
     """Votes and lifted points of each category in ``rules`` (see the module docstring)."""
     categories = list(rules)

@@ -47,7 +47,7 @@ class LiftParams(BaseModel):
                                 description="categories that must lift to at least one point (else an error)")
     mad_floor: float = Field(default=0.005, ge=0, description="MAD floor, cloud units (metres in the room frame)")
     reference_px: int = Field(default=1200, gt=0, description="view width the patch sizes refer to, px")
-    block_points: int = Field(default=262_144, ge=1024, description="points per spatial block (frustum culling unit)")
+    block_points: int = Field(default=65_536, ge=1024, description="points per spatial block (frustum culling unit)")
 
 
 @stage("lift", version="1", params=LiftParams,
