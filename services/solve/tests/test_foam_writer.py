@@ -95,3 +95,32 @@ def test_run_foam_app_detects_nan_residual(tmp_path, monkeypatch):
     with pytest.raises(FoamRunError, match="Ux initial residual nan"):
         run_foam_app("fakeFoam", tmp_path, log_path=tmp_path / "log.fake")
     assert "nan" in (tmp_path / "log.fake").read_text()
+
+
+@pytest.mark.parametrize("model", ["kEpsilon", "realizableKE", "kOmegaSST"])
+def test_every_turbulence_model_runs_in_simplefoam(tmp_path, model):
+    """A 4x4x4 box with a ceiling inlet and outlet runs 3 SIMPLE iterations with each model."""
+    from roomflow.solve.foam import PhysicsParams, write_steady_case
+
+    faces = {key: ("walls", "wall") for key in ("xmin", "xmax", "ymin", "ymax", "zmin")}
+    faces["zmax"] = ("ceiling", "wall")
+    write_foam_file(tmp_path / "system/blockMeshDict", box_block_mesh_dict((0, 0, 0), (1, 1, 1), (4, 4, 4), faces))
+    write_foam_file(tmp_path / "system/controlDict", control_dict("blockMesh", 1, 1, 1))
+    write_foam_file(tmp_path / "system/fvSchemes", {})
+    write_foam_file(tmp_path / "system/fvSolution", {})
+    run_foam_app("blockMesh", tmp_path)
+    # a 2-face supply and a 2-face exhaust on the ceiling via topoSet + createPatch
+    from roomflow.mesh.dicts import vent_create_patch_dict, vent_topo_set_dict
+
+    write_foam_file(tmp_path / "system/topoSetDict",
+                    vent_topo_set_dict([("s1", (0.25, 0.25), (0.5, 0.25)), ("e1", (0.75, 0.75), (0.5, 0.25))], 1.0))
+    run_foam_app("topoSet", tmp_path)
+    write_foam_file(tmp_path / "system/createPatchDict", vent_create_patch_dict([("s1", "inlet"), ("e1", "outlet")]))
+    run_foam_app("createPatch", tmp_path, ["-overwrite"])
+    groups = PatchGroups(inlets=[InletPatch(name="s1")], outlets=["e1"])
+    write_steady_case(tmp_path, groups, PhysicsParams(turbulence_model=model, iterations=3))
+    parsed = run_foam_app("simpleFoam", tmp_path)
+    assert len(parsed.residuals) == 3
+    expected = "omega" if model == "kOmegaSST" else "epsilon"
+    assert expected in parsed.final_residuals and "k" in parsed.final_residuals
+    assert (tmp_path / "3" / "U").exists()
