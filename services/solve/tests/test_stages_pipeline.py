@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from roomflow.mesh.sample_scenes import tiny_room_scene
@@ -13,7 +14,7 @@ from roomflow.store.folder import FolderStore
 pytestmark = pytest.mark.slow
 
 
-def test_tiered_room_meshes_and_solves_through_the_runner(tmp_path):
+def test_tiered_room_meshes_and_solves_on_two_ranks_through_the_runner(tmp_path):
     scene = tiny_room_scene(tiered=True)
     store = FolderStore(tmp_path / "store")
     given = {"scene": store.put_bytes(scene.model_dump_json().encode(), name="scene.json")}
@@ -21,7 +22,7 @@ def test_tiered_room_meshes_and_solves_through_the_runner(tmp_path):
         Step(id="mesh", stage="mesh", inputs={"scene": "@scene"},
              params={"configuration": "empty", "preset": "coarse", "base_cell_m": 0.15}),
         Step(id="solve", stage="solve", inputs={"case": "mesh.case"},
-             params={"iterations": 15, "scalar_end_time_s": 10.0, "scalar_dt_s": 2.0}),
+             params={"iterations": 15, "scalar_end_time_s": 10.0, "scalar_dt_s": 2.0, "ranks": 2}),
     ])
     manifest = run_pipeline(spec, store, given, manifest_path=tmp_path / "manifest.json")
     mesh_result, solve_result = (record.result for record in manifest.steps)
@@ -33,4 +34,9 @@ def test_tiered_room_meshes_and_solves_through_the_runner(tmp_path):
     members = store.tree_members(solve_result.outputs["results"])
     info = json.loads(store.get_bytes(members["case_info.json"]))
     assert info["scalar_end_time_s"] == 10.0 and info["simple_iterations"] == 15
-    assert "tiers" in report["patch_faces"]
+    assert "tiers" in report["patch_faces"] and info["ranks"] == 2
+    # the decomposed scalar run conserves C: removed = integral of the outlet flux
+    average = np.loadtxt(store.materialize(members["volume_average.csv"], tmp_path / "va.csv"), delimiter=",", skiprows=1)
+    flux = np.loadtxt(store.materialize(members["outlet_flux.csv"], tmp_path / "fl.csv"), delimiter=",", skiprows=1)
+    removed = info["volume_m3"] * (1 - average[-1, 1])
+    assert np.sum(flux[1:, -1] * np.diff(flux[:, 0])) == pytest.approx(removed, rel=0.01)
