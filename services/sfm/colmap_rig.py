@@ -27,6 +27,9 @@ log = logging.getLogger("roomflow.sfm.colmap")
 class ColmapParams(BaseModel):
     max_features: int = Field(default=8192, ge=256, description="SIFT features per view")
     sequential_overlap: int = Field(default=10, ge=1, description="frames matched with each frame (sequential)")
+    same_view_only: bool = Field(default=True, description=(
+        "match view k only with views k and its ring neighbours of the next frames (the rig links the "
+        "slots; ~8x fewer pairs); False: every view pair of the frame pairs (COLMAP sequential)"))
     quadratic_overlap: bool = Field(default=True, description="also match frames 2^k apart")
     min_features: int = Field(default=80, ge=0, description="median SIFT features per view below which frames are textureless")
     num_threads: int = Field(default=-1, description="-1 = all cores")
@@ -93,6 +96,30 @@ def write_views(frames: list[tuple[int, Path]], rig: RigParams, views_dir: Path,
             cv2.imwrite(str(mask_path), masks[view_index])
 
 
+def view_pairs(frame_indices: list[int], rig: RigParams, overlap: int, quadratic: bool) -> list[tuple[str, str]]:
+    """Image pairs: view k of frame i with views k, k-1 and k+1 (same ring) of frames i+1..i+overlap
+    (and i+2^m with ``quadratic``), as COLMAP image names."""
+    frames = sorted(frame_indices)
+    per_ring = rig.views_per_ring
+    rings = len(rig.ring_pitches_deg)
+    steps = set(range(1, overlap + 1))
+    if quadratic:
+        steps |= {2 ** m for m in range(int(np.log2(max(len(frames), 1))) + 1)}
+    pairs = []
+    for position, frame in enumerate(frames):
+        for step in sorted(steps):
+            if position + step >= len(frames):
+                continue
+            other = frames[position + step]
+            for ring in range(rings):
+                for slot in range(per_ring):
+                    view = ring * per_ring + slot
+                    for delta in ((0,) if per_ring < 3 else (-1, 0, 1)):
+                        partner = ring * per_ring + (slot + delta) % per_ring
+                        pairs.append((colmap_image_name(frame, view), colmap_image_name(other, partner)))
+    return pairs
+
+
 def rig_config(rig: RigParams):
     """pycolmap RigConfig of the virtual views, view 0 the reference sensor (cf. create_pano_rig_config)."""
     import pycolmap
@@ -138,9 +165,16 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
     matching = pycolmap.FeatureMatchingOptions(use_gpu=False, num_threads=params.num_threads)
     matching.rig_verification = True
     matching.skip_image_pairs_in_same_frame = True
-    pairing = pycolmap.SequentialPairingOptions(overlap=params.sequential_overlap,
-                                                quadratic_overlap=params.quadratic_overlap)
-    pycolmap.match_sequential(database, pairing_options=pairing, matching_options=matching)
+    if params.same_view_only:
+        pairs_file = colmap_dir / "pairs.txt"
+        pairs = view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap)
+        pairs_file.write_text("".join(f"{a} {b}\n" for a, b in pairs))
+        pycolmap.match_image_pairs(database, matching_options=matching,
+                                   pairing_options=pycolmap.ImportedPairingOptions(match_list_path=pairs_file))
+    else:
+        pairing = pycolmap.SequentialPairingOptions(overlap=params.sequential_overlap,
+                                                    quadratic_overlap=params.quadratic_overlap)
+        pycolmap.match_sequential(database, pairing_options=pairing, matching_options=matching)
     report(0.5, "mapping")
     mapping = pycolmap.IncrementalPipelineOptions(
         num_threads=params.num_threads, random_seed=params.seed, ba_refine_sensor_from_rig=False,
