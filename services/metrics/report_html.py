@@ -42,15 +42,16 @@ def render_report(report: MetricsReport, plots: list[Path]) -> str:
                      f"<td>{_fmt(row.air_changes_per_hour, 2)}</td><td>{change}</td></tr>")
     parts.append("</table><h2>Ventilation figures and mass balance</h2><table id='mass-balance'><tr>"
                  "<th>configuration</th><th>cells</th><th>V (m³)</th><th>Q (m³/s)</th><th>τn (s)</th>"
-                 "<th>ln2·τn (s)</th><th>room mean age (s)</th><th>air change eff.</th><th>CRE</th>"
+                 "<th>ln2·τn (s)</th><th>volume t50 / ln2·τn</th><th>room mean age (s)</th><th>air change eff.</th><th>CRE</th>"
                  "<th>removed (m³)</th><th>outflow (m³)</th><th>closure</th></tr>")
     for name, run in report.configurations.items():
         balance = run.mass_balance
         css = "ok" if balance.closes else "fail"
         verdict = "closes" if balance.closes else "FAILS"
+        mixing = run.volume_average.t50_s / run.well_mixed_t50_s if run.volume_average.t50_s else None
         parts.append(f"<tr><td>{html.escape(name)}</td><td>{run.cells or '-'}</td><td>{run.volume_m3:.2f}</td>"
                      f"<td>{run.supply_flow_m3s:.4f}</td><td>{run.nominal_time_constant_s:.1f}</td>"
-                     f"<td>{run.well_mixed_t50_s:.1f}</td><td>{_fmt(run.room_mean_age_s)}</td>"
+                     f"<td>{run.well_mixed_t50_s:.1f}</td><td>{_fmt(mixing, 3)}</td><td>{_fmt(run.room_mean_age_s)}</td>"
                      f"<td>{_fmt(run.air_change_efficiency, 3)}</td>"
                      f"<td>{_fmt(run.contaminant_removal_effectiveness, 3)}</td>"
                      f"<td>{balance.removed_from_volume_m3:.4g}</td><td>{balance.outlet_outflow_m3:.4g}</td>"
