@@ -41,7 +41,8 @@ def load_cameras(path: Path) -> CameraSet:
        inputs={"cameras": "CameraSet JSON (room frame)", "views": "folder of the view JPEGs",
                "sparse": "sparse SfM points (cloud .npy)", "capture": "synthetic capture (oracle, truth report)"},
        optional_inputs=("views", "sparse", "capture"), resources="cpu",
-       outputs={"cloud": "dense cloud, roomflow .npy, room frame, m", "report": "JSON quality report"})
+       outputs={"cloud": "dense cloud, roomflow .npy, room frame, m", "report": "JSON quality report",
+                "ply": "binary PLY of the cloud (only with export_ply)"})
 def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
     """Dense coloured point cloud of the room (room frame, metres)."""
     cameras = load_cameras(ctx.inputs["cameras"])
