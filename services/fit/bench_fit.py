@@ -48,14 +48,14 @@ def run_preset(preset: str, seed: int = 0) -> dict:
 
     truth = truth_scene(preset)
     instances, cloud = corrupted_inputs(truth, seed, tier_split=0.15 if truth.shell.tiers else 0.0)
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     shell = fit_shell(cloud).shell
     scene, report = fit_scene(instances, shell, FitParams(), name=preset)
-    elapsed = time.perf_counter() - started
+    elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu_started
     evaluation = evaluate_scenes(truth, scene)
     yaw_errors = [m.yaw_error_deg for m in evaluation.categories["chair"].matches] \
         if "chair" in evaluation.categories and hasattr(evaluation.categories["chair"], "matches") else []
-    return {"preset": preset, "evaluation": evaluation, "room_s": elapsed, "per_chair_s": report.timings_s["per_chair"],
+    return {"preset": preset, "evaluation": evaluation, "room_s": elapsed, "room_cpu_s": cpu, "per_chair_s": report.timings_s["per_chair"],
             "chairs": sum(o.category == "chair" for o in truth.objects), "yaw_errors": yaw_errors, "report": report}
 
 
@@ -82,18 +82,19 @@ def bench_healing(chairs: int = 100, points_per_chair: int = 50_000) -> None:
             part = legs[leg_labels == leg] + offset
             fragments.append(Fragment(part, np.zeros((len(part), 3), np.uint8), [len(fragments)]))
     total = sum(len(f) for f in fragments)
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     healed = heal(fragments, NominalSize(0.45, 0.45, 0.85), 0.023, 0.005, 0.1)
-    elapsed = time.perf_counter() - started
+    elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu_started
     print(f"healing: {chairs} chairs, {len(fragments)} fragments, {total / 1e6:.1f} M points -> "
-          f"{len(healed)} objects in {elapsed:.2f} s (reference: 133 s)")
+          f"{len(healed)} objects in {elapsed:.2f} s wall, {cpu:.2f} s CPU (reference: 133 s for 100 chairs)")
 
 
 def bench_fit(presets: tuple[str, ...] = ("tiny", "classroom-chairs")) -> None:
     """Fit time per chair and per room (this machine, CPU), with the accuracy table."""
     for preset in presets:
         result = run_preset(preset)
-        print(f"fit {preset}: {result['room_s']:.1f} s per room, {result['per_chair_s']:.3f} s per chair "
+        print(f"fit {preset}: {result['room_s']:.1f} s wall / {result['room_cpu_s']:.1f} s CPU per room, "
+              f"{result['per_chair_s']:.3f} s wall per chair "
               f"({result['chairs']} chairs)")
         print(result["evaluation"].table())
         if result["yaw_errors"]:

@@ -54,11 +54,13 @@ def test_small_tiered_room_counts_each_split_chair_once(tmp_path):
     tiers = [Tier(axis="y", start=2.0, end=3.0, floor_z=0.3), Tier(axis="y", start=3.0, end=4.5, floor_z=0.6)]
     shell = RoomShell(kind="tiered", size=(4.0, 4.5, 3.5), tiers=tiers)
     objects = [SceneObject(id=f"c{r}{k}", category="chair", template_id="chair-sled",
-                           pose=Pose(position=(0.9 + 0.75 * k, y, z), yaw_deg=-90.0 + 3 * k), size=(0.5, 0.5, 0.9))
-               for r, (y, z) in enumerate(((1.2, 0.0), (2.5, 0.3), (3.6, 0.6))) for k in range(3)]
+                           pose=Pose(position=(1.3 + 1.2 * k, y, z), yaw_deg=-90.0 + 3 * k), size=(0.5, 0.5, 0.9))
+               for r, (y, z) in enumerate(((1.2, 0.0), (2.5, 0.3), (3.6, 0.6))) for k in range(2)]
     truth = Scene(shell=shell, objects=objects,
                   patches=[VentPatch(id="s", kind="supply", centre=(2.0, 2.0), size=(0.6, 0.6))])
-    _, scene = _run(tmp_path, truth, Corruption(split_seat_back_fraction=0.5))
+    outputs, scene = _run(tmp_path, truth, Corruption(split_seat_back_fraction=0.5))
+    steps = json.loads(outputs["summary"].read_text())["steps"]["chair"]
+    assert steps["instances_in"] > 6 and steps["duplicates_merged"] >= 1  # the input really had split chairs
     report = evaluate_scenes(truth, scene)
     assert scene.shell.kind == "tiered" and len(scene.shell.tiers) == 2
     assert report.categories["chair"].count_error == 0
