@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import re
 import time
 from pathlib import Path
 from typing import Literal
@@ -185,8 +186,6 @@ def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_di
     write_foam_file(case_dir / "system/topoSetDict", vent_topo_set_dict(vents, scene.shell.size[2]))
     topo_log = step("topoSet", "topoSet", [], 0.8)
     for name, _, _ in vents:
-        import re
-
         sizes = re.findall(rf"faceSet {re.escape(name)} now size (\d+)", topo_log)
         if sizes and int(sizes[-1]) == 0:
             raise InputError(f"patch {name!r} cut no ceiling faces", hint="check its centre and size in scene.json")

@@ -25,7 +25,7 @@ from roomflow.progress import Progress
 from roomflow.solve.fields import function_object_table, read_internal_field
 from roomflow.solve.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams, TurbulenceModel, patch_flux_function,
                                  probes_function, run_foam_app, turbulence_fields, volume_average_function,
-                                 write_foam_file, write_scalar_case, write_steady_case, decompose_par_dict)
+                                 write_scalar_case, write_steady_case)
 
 log = logging.getLogger("roomflow.solve.pipeline")
 
