@@ -46,3 +46,26 @@ def well_mixed_figures(results_dir: Path) -> dict[str, float]:
     t50 = first_crossing_time(rows[:, 0], rows[:, 1], 0.5)
     ideal = math.log(2) * info["volume_m3"] / info["supply_flow_m3s"]
     return {"t50_volume_average_s": t50, "ln2_V_over_Q_s": ideal, "relative_difference": t50 / ideal - 1}
+
+
+def run_well_mixed_check(root: Path, base_cell_m: float = 0.1, iterations: int = 150) -> dict[str, float]:
+    """Mesh and solve the stirred cube under ``root``; the figures of :func:`well_mixed_figures`."""
+    from roomflow.mesh.build import PRESETS, build_case
+    from roomflow.solve.pipeline import SolveParams, solve_case
+
+    settings = PRESETS["coarse"].model_copy(update={"base_cell_m": base_cell_m})
+    _, report = build_case(stirred_room_scene(), "empty", settings, root / "case")
+    solve_case(root / "case", SolveParams(iterations=iterations, end_time_constants=1.5, steps_per_time_constant=60),
+               root / "work", root / "results")
+    return {"cells": report.cells, **well_mixed_figures(root / "results")}
+
+
+if __name__ == "__main__":
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="wellmixed_") as folder:
+        arguments = sys.argv[1:]
+        figures = run_well_mixed_check(Path(folder), *(float(arguments[0]),) if arguments else (),
+                                       **({"iterations": int(arguments[1])} if len(arguments) > 1 else {}))
+        print(json.dumps(figures))

@@ -1,0 +1,46 @@
+"""Meshing benchmark: cells, checkMesh figures and seconds per step for the classroom-like scene.
+
+Run: ``.venv/bin/python -m roomflow.mesh.bench_mesh [coarse|default] [configuration ...]``
+(default: coarse, all four configurations); prints one JSON line per configuration.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from roomflow.mesh.build import PRESETS, build_case
+from roomflow.mesh.sample_scenes import classroom_scene
+
+CONFIGURATIONS = ("empty", "chairs", "chairs+tables", "occupants")
+
+
+def bench_mesh(preset: str = "coarse", configurations: tuple[str, ...] = CONFIGURATIONS) -> list[dict]:
+    """Mesh each configuration of :func:`classroom_scene` with ``preset``; one dict per configuration."""
+    scene = classroom_scene()
+    rows = []
+    for configuration in configurations:
+        root = Path(tempfile.mkdtemp(prefix="bench_mesh_"))
+        try:
+            started = time.perf_counter()
+            _, report = build_case(scene, configuration, PRESETS[preset], root / "case")
+            rows.append({"configuration": configuration, "preset": preset, "wall_s": round(time.perf_counter() - started, 1),
+                         "cells": report.cells, "check_mesh_ok": report.ok,
+                         "max_non_orthogonality_deg": report.max_non_orthogonality_deg,
+                         "max_skewness": report.max_skewness, "volume_m3": report.total_volume_m3,
+                         "step_seconds": report.seconds})
+            print(json.dumps(rows[-1]), flush=True)
+        finally:
+            shutil.rmtree(root, ignore_errors=True)
+    return rows
+
+
+if __name__ == "__main__":
+    logging.basicConfig(level=logging.WARNING)
+    arguments = sys.argv[1:]
+    bench_mesh(arguments[0] if arguments else "coarse", tuple(arguments[1:]) or CONFIGURATIONS)
