@@ -159,8 +159,10 @@ def _manhattan_x(vertical: list[Plane], up: np.ndarray, cameras: CameraSet, poin
     angles = np.arctan2(normals @ basis_b, normals @ basis_a)
     dominant = 0.25 * np.arctan2((weights * np.sin(4 * angles)).sum(), (weights * np.cos(4 * angles)).sum())
     view = cameras.views[0]
-    forward = view.R.T @ np.asarray(view.rotation_from_panorama or np.eye(3))[2] if view.rotation_from_panorama \
-        else view.R[2]
+    if view.rotation_from_panorama is not None:
+        forward = (view.R.T @ np.asarray(view.rotation_from_panorama))[:, 2]  # panorama z in the world
+    else:
+        forward = view.R[2]
     candidates = [np.cos(dominant + k * np.pi / 2) * basis_a + np.sin(dominant + k * np.pi / 2) * basis_b
                   for k in range(4)]
     return max(candidates, key=lambda axis: axis @ forward)
