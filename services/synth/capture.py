@@ -46,7 +46,7 @@ def ffmpeg_binary() -> str:
 def write_video(frames_dir: Path, out_path: Path, fps: float) -> None:
     """Encode frames/frame_%04d.jpg as an H.264 MP4 (yuv420p)."""
     command = [ffmpeg_binary(), "-y", "-loglevel", "error", "-framerate", f"{fps}", "-i",
-               str(frames_dir / "frame_%04d.jpg"), "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "18", str(out_path)]
+               str(frames_dir / "frame_%04d.jpg"), "-c:v", "libx264", "-preset", "veryfast", "-pix_fmt", "yuv420p", "-crf", "18", str(out_path)]
     result = subprocess.run(command, capture_output=True, text=True, check=False)
     if result.returncode != 0:
         raise RuntimeError(f"ffmpeg failed: {result.stderr.strip()[:500]}")
