@@ -13,6 +13,7 @@ import pytest
 from roomflow.mesh.build import PRESETS, build_case
 from roomflow.mesh.sample_scenes import tiny_room_scene
 from roomflow.solve.foam import relaxation_keys_matching
+from roomflow.progress import Progress
 from roomflow.solve.pipeline import SolveParams, solve_case
 
 pytestmark = pytest.mark.slow
@@ -25,8 +26,10 @@ def solved(tmp_path_factory):
     scene = tiny_room_scene()
     info, report = build_case(scene, "occupants", SETTINGS, root / "case")
     params = SolveParams(iterations=40, scalar_end_time_s=40.0, scalar_dt_s=2.0)
-    case_info = solve_case(root / "case", params, root / "work", root / "results")
-    return scene, info, report, case_info, root
+    updates: list[tuple[float, str]] = []
+    progress = Progress("solve", show_bar=False, listener=lambda fraction, message: updates.append((fraction, message)))
+    case_info = solve_case(root / "case", params, root / "work", root / "results", progress)
+    return scene, info, report, case_info, root, updates
 
 
 def _csv(path: Path) -> tuple[list[str], np.ndarray]:
@@ -36,7 +39,7 @@ def _csv(path: Path) -> tuple[list[str], np.ndarray]:
 
 
 def test_mesh_is_checked_small_and_has_the_air_volume(solved):
-    scene, info, report, _, root = solved
+    scene, info, report, _, root, _ = solved
     assert report.ok and report.cells < 20_000
     solids = sum(abs(m.volume) for m in __import__("roomflow.assets", fromlist=["x"]).scene_meshes(scene, "occupants").values())
     # snapped air volume = shell minus the solids, to within the coarse surface resolution
@@ -49,7 +52,7 @@ def test_mesh_is_checked_small_and_has_the_air_volume(solved):
 
 
 def test_results_folder_layout(solved):
-    *_, case_info, root = solved
+    *_, case_info, root, _ = solved
     results = root / "results"
     names = {p.name for p in results.iterdir()}
     assert {"case_info.json", "probes.csv", "volume_average.csv", "outlet_flux.csv", "slice_horizontal.csv",
@@ -68,7 +71,7 @@ def test_results_folder_layout(solved):
 
 
 def test_decay_starts_at_one_and_falls(solved):
-    *_, root = solved
+    *_, root, _ = solved
     _, probes = _csv(root / "results/probes.csv")
     _, average = _csv(root / "results/volume_average.csv")
     assert probes[0].tolist() == [0.0, 1.0] and average[0].tolist() == [0.0, 1.0]
@@ -77,7 +80,7 @@ def test_decay_starts_at_one_and_falls(solved):
 
 
 def test_supply_flow_and_mass_balance(solved):
-    _, info, _, case_info, root = solved
+    _, info, _, case_info, root, _ = solved
     # the cut supply patch carries 0.5 m/s over at most the nominal rectangle
     assert 0.5 * 0.5 * 0.09 < case_info["supply_flow_m3s"] <= 0.5 * 0.09 * 1.0001
     assert sum(case_info["exhaust_flow_m3s"].values()) == pytest.approx(case_info["supply_flow_m3s"], rel=0.02)  # 40 iterations: continuity not converged
@@ -89,7 +92,7 @@ def test_supply_flow_and_mass_balance(solved):
 
 
 def test_slices_lie_on_their_planes(solved):
-    _, info, _, _, root = solved
+    _, info, _, _, root, _ = solved
     _, horizontal = _csv(root / "results/slice_horizontal.csv")
     _, vertical = _csv(root / "results/slice_vertical.csv")
     assert len(horizontal) > 50 and len(vertical) > 50
@@ -99,8 +102,18 @@ def test_slices_lie_on_their_planes(solved):
 
 
 def test_scalar_run_has_no_relaxation_on_c(solved):
-    *_, root = solved
+    *_, root, _ = solved
     text = (root / "work/scalar/system/fvSolution").read_text()
     assert relaxation_keys_matching(text, "C") == []
     turbulence = (root / "work/scalar/constant/turbulenceProperties").read_text()
     assert re.search(r"turbulence\s+off;", turbulence)
+
+
+def test_progress_reports_iterations_residuals_and_simulated_time(solved):
+    *_, updates = solved
+    simple = [m for _, m in updates if m.startswith("simpleFoam t=")]
+    scalar = [m for _, m in updates if m.startswith("pimpleFoam t=")]
+    assert len(simple) >= 39 and "Ux=" in simple[-1] and simple[-1].startswith("simpleFoam t=40/40")
+    assert scalar and scalar[-1].startswith("pimpleFoam t=40/40") and "C=" in scalar[-1]
+    fractions = [f for f, _ in updates]
+    assert fractions == sorted(fractions) and fractions[-1] == 1.0
