@@ -43,7 +43,9 @@ class Annex20Params(BaseModel):
         default=0.3, gt=0, description="turbulent length scale at the slot / h (epsilon = C_mu^0.75 k^1.5 / l)")
     turbulence_model: foam.TurbulenceModel = "kEpsilon"
     max_iterations: int = Field(default=4000, ge=10, description="SIMPLE iteration budget")
-    residual_target: float = Field(default=1e-5, gt=0, description="stop when every initial residual is below")
+    residual_target: float = Field(default=1e-5, gt=0, description="converged when the initial residuals of p and U are below")
+    turbulence_residual_target: float = Field(
+        default=5e-5, gt=0, description="... and those of k and epsilon/omega (k plateaus near 1.5e-5 on the fine mesh)")
     thickness_m: float = Field(default=0.1, gt=0, description="one-cell thickness of the 2D case, m")
     wall_nut: Literal["nutkWallFunction", "nutUSpaldingWallFunction"] = Field(
         default="nutUSpaldingWallFunction", description="nut wall function on the walls")
@@ -162,7 +164,7 @@ def write_case(case_dir: Path, params: Annex20Params, spec: MeshSpec) -> None:
         foam.write_fields(case_dir / "0", {"nut": (foam_class, internal, boundary)})
     solution = foam.steady_fv_solution(params.turbulence_model, physics.relaxation)
     solution["SIMPLE"]["residualControl"] = {"p": params.residual_target, "U": params.residual_target,
-                                             '"(k|epsilon|omega)"': params.residual_target}
+                                             '"(k|epsilon|omega)"': params.turbulence_residual_target}
     foam.write_foam_file(case_dir / "system/fvSolution", solution)
 
 
@@ -228,7 +230,8 @@ def run_annex20(case_dir: Path, mesh: str, params: Annex20Params | None = None,
     walls["log_parsing"] = solve_log.parse_seconds
     iterations = int(solve_log.times[-1]) if solve_log.times else 0
     converged = iterations < params.max_iterations or all(
-        v < params.residual_target for v in solve_log.final_residuals.values())
+        value < (params.turbulence_residual_target if name in ("k", "epsilon", "omega") else params.residual_target)
+        for name, value in solve_log.final_residuals.items())
     return Annex20Run(mesh=mesh, cells=spec.cells, iterations=iterations, converged=converged,
                       final_residuals=solve_log.final_residuals, wall_seconds=walls,
                       profiles=read_profiles(case_dir, params),
