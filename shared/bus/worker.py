@@ -61,6 +61,7 @@ class WorkerConfig(BaseModel):
     max_deliver: int = Field(default=5, ge=1, description="deliveries before a job is dead-lettered")
     work_root: Path | None = Field(default=None, description="scratch folder for job work dirs")
     fetch_timeout_s: float = Field(default=2.0, gt=0, description="long-poll of one fetch, seconds")
+    connect_wait_s: float = Field(default=60.0, gt=0, description="give up if NATS is unreachable this long, s")
     backoff_s: float = Field(default=5.0, gt=0, description="first nak delay after a transient failure, seconds")
     backoff_max_s: float = Field(default=300.0, gt=0, description="cap of the nak delay, seconds")
     shutdown_grace_s: float = Field(default=20.0, ge=0, description="on SIGTERM, wait this long for the job")
@@ -144,17 +145,31 @@ class Worker:
         self.js = None
 
     # --- lifecycle ----------------------------------------------------------------------
-    async def connect(self) -> None:
+    async def connect(self) -> bool:
+        """Connect, create the streams and this stage's consumer; False when stopped while connecting."""
         import nats
         from nats.js.api import AckPolicy, ConsumerConfig, DeliverPolicy
 
         async def on_error(error: Exception) -> None:
             log.warning("NATS: %s", error)
 
+        # nats-py retries the first connection forever: bound it, and let SIGTERM end the wait
+        connecting = asyncio.ensure_future(nats.connect(
+            self.config.nats_url, name=f"roomflow-worker-{self.spec.name}", error_cb=on_error,
+            max_reconnect_attempts=-1, connect_timeout=5, allow_reconnect=True))
+        stop_wait = asyncio.ensure_future(self.stopping.wait())
+        done, _ = await asyncio.wait({connecting, stop_wait}, timeout=self.config.connect_wait_s,
+                                     return_when=asyncio.FIRST_COMPLETED)
+        stop_wait.cancel()
+        if connecting not in done:
+            connecting.cancel()
+            if self.stopping.is_set():
+                return False
+            raise RoomflowError(f"cannot connect to NATS at {self.config.nats_url} within "
+                                f"{self.config.connect_wait_s:.0f} s",
+                                hint="check --nats and that nats-server runs with JetStream (-js)")
         try:
-            self.nc = await nats.connect(self.config.nats_url, name=f"roomflow-worker-{self.spec.name}",
-                                         error_cb=on_error, max_reconnect_attempts=-1,
-                                         connect_timeout=5, allow_reconnect=True)
+            self.nc = connecting.result()
         except Exception as error:  # noqa: BLE001 - turned into one clear line
             raise RoomflowError(f"cannot connect to NATS at {self.config.nats_url}: {error}",
                                 hint="check --nats and that nats-server runs with JetStream (-js)") from None
@@ -174,12 +189,14 @@ class Worker:
         log.info("worker %s serving stage %r from %s (consumer %s, ack_wait %.1f s, heartbeat %.1f s)",
                  self.hostname, self.spec.name, self.config.nats_url, durable, self.config.ack_wait_s,
                  self.config.heartbeat_s)
+        return True
 
     async def run(self) -> None:
         """Serve until stop() is called (SIGTERM / SIGINT)."""
         from nats.errors import TimeoutError as NatsTimeout
 
-        await self.connect()
+        if not await self.connect():
+            return
         try:
             while not self.stopping.is_set():
                 try:

@@ -175,3 +175,33 @@ def test_store_outage_while_fetching_inputs_is_retried_not_dead_lettered(setup, 
     asyncio.run(worker.handle(FakeMessage(_job(cloud).model_dump_json().encode(), 1, log)))
     assert _kinds(log) == ["nak"] and log[-1] == ("nak", 2.0)
     assert worker.metrics.failed.labels("voxeldown", "transient")._value.get() == 1
+
+
+def _closed_port() -> int:
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_unreachable_nats_is_one_clear_error_and_sigterm_ends_the_wait(tmp_path):
+    import time
+
+    from roomflow.errors import RoomflowError
+
+    url = f"nats://127.0.0.1:{_closed_port()}"
+    config = WorkerConfig(stage="voxeldown", nats_url=url, store_url=str(tmp_path / "s"), connect_wait_s=1.0)
+    started = time.monotonic()
+    with pytest.raises(RoomflowError, match=f"cannot connect to NATS at {url} within 1 s"):
+        asyncio.run(Worker(config).run())
+    assert time.monotonic() - started < 5
+
+    async def stopped_while_connecting() -> None:
+        worker = Worker(config.model_copy(update={"connect_wait_s": 60.0}))
+        asyncio.get_running_loop().call_later(0.3, worker.stop)
+        await worker.run()  # returns, no error: it was asked to stop
+
+    started = time.monotonic()
+    asyncio.run(stopped_while_connecting())
+    assert time.monotonic() - started < 5
