@@ -110,7 +110,8 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
     steps = int(settings.fine_window_deg // settings.fine_step_deg)
     offsets = [k * settings.fine_step_deg for k in range(-steps, steps + 1) if k != 0]
     fine = [register_upright(template_points, target, best_coarse.yaw_deg + offset, floor_z,
-                             settings.fit_distance_m, settings.coarse_distance_m, settings.max_iterations)
+                             settings.fit_distance_m, settings.coarse_distance_m, settings.max_iterations,
+                             coarse_target=coarse_target, coarse_points=template_points[::4])
             for offset in offsets]
     candidates.extend((r.yaw_deg, r.fitness) for r in fine)
     final = _choose(fine, prior, settings.prior_window_deg)

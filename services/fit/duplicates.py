@@ -5,7 +5,10 @@ two chairs. A pair is merged when (1) neither part is a complete object (footpri
 ``complete_ratio`` x nominal), (2) the parts come within ``max_gap_m`` of each other, (3) together
 they fit one object's footprint (<= ``max_size_ratio`` x nominal) and (4) they stack: the union
 reaches from its floor to at least ``complete_ratio`` x the nominal height, which neither part does
-alone. ``floor_at(x, y)`` gives the floor height (the tier) under a point. Greedy, closest first.
+alone, and one part floats above its floor (>= 0.2 x nominal height) and reaches higher than the
+other. Floaters (fewer than ``min_points``, or under ``part_ratio`` x nominal in footprint and
+height) never take part. ``floor_at(x, y)`` gives the floor height (the tier) under a point.
+Greedy, closest pairs first.
 """
 
 from __future__ import annotations
@@ -24,6 +27,22 @@ def _top_above_floor(fragment: Fragment, floor_at: Callable[[float, float], floa
     return fragment.z_range[1] - floor_at(cx, cy)
 
 
+def _substantial(fragment: Fragment, nominal: NominalSize, ratio: float) -> bool:
+    """A real part (seat or back), not a floater: spans ``ratio`` of the nominal footprint or height."""
+    return max(fragment.footprint.long / nominal.long, fragment.height / nominal.height) >= ratio
+
+
+def _stacked(a: Fragment, b: Fragment, nominal: NominalSize, floor_at: Callable[[float, float], float],
+             lift_ratio: float = 0.2) -> bool:
+    """One part floats above its floor (the back seen from below) while the other stands lower."""
+    def lift(fragment: Fragment) -> float:
+        cx, cy = fragment.footprint.centre
+        return fragment.z_range[0] - floor_at(cx, cy)
+
+    high, low = sorted((a, b), key=lift, reverse=True)
+    return lift(high) >= lift_ratio * nominal.height and high.z_range[1] > low.z_range[1]
+
+
 def is_complete(fragment: Fragment, nominal: NominalSize, floor_at: Callable[[float, float], float],
                 ratio: float) -> bool:
     """Spans the nominal footprint and reaches the nominal height above its floor."""
@@ -34,9 +53,12 @@ def is_complete(fragment: Fragment, nominal: NominalSize, floor_at: Callable[[fl
 def merge_tier_duplicates(fragments: list[Fragment], nominal: NominalSize,
                           floor_at: Callable[[float, float], float] = lambda x, y: 0.0,
                           max_gap_m: float = 0.25, complete_ratio: float = 0.75,
-                          max_size_ratio: float = 1.3) -> tuple[list[Fragment], int]:
+                          max_size_ratio: float = 1.3, min_points: int = 30,
+                          part_ratio: float = 0.5) -> tuple[list[Fragment], int]:
     """(fragments with stacked partial pairs merged, number of pairs merged)."""
-    partial = [i for i, f in enumerate(fragments) if not is_complete(f, nominal, floor_at, complete_ratio)]
+    partial = [i for i, f in enumerate(fragments)
+               if len(f) >= min_points and _substantial(f, nominal, part_ratio)
+               and not is_complete(f, nominal, floor_at, complete_ratio)]
     if len(partial) < 2:
         return list(fragments), 0
     centres = np.array([fragments[i].footprint.centre for i in partial])
@@ -56,7 +78,8 @@ def merge_tier_duplicates(fragments: list[Fragment], nominal: NominalSize,
         fits = (union.footprint.long <= max_size_ratio * nominal.long
                 and union.footprint.short <= max_size_ratio * nominal.short
                 and union.height <= max_size_ratio * nominal.height)
-        if fits and is_complete(union, nominal, floor_at, complete_ratio):
+        if fits and _stacked(fragments[i], fragments[j], nominal, floor_at) \
+                and is_complete(union, nominal, floor_at, complete_ratio):
             used.update((i, j))
             replaced[i] = union
     result = [replaced[i] if i in replaced else f for i, f in enumerate(fragments) if i not in used or i in replaced]

@@ -98,10 +98,12 @@ def coverage_of(template_points: np.ndarray, matrix: np.ndarray, target: Target,
 
 def register_upright(template_points: np.ndarray, target: Target, yaw_deg: float, floor_z: float,
                      fit_distance_m: float, coarse_distance_m: float, max_iterations: int,
-                     start_xy: tuple[float, float] | None = None, refine: bool = True) -> UprightPose:
+                     start_xy: tuple[float, float] | None = None, refine: bool = True,
+                     coarse_target: Target | None = None, coarse_points: np.ndarray | None = None) -> UprightPose:
     """ICP from ``yaw_deg`` with the template's footprint centre on ``start_xy`` (default: target centroid).
 
-    ``refine=False`` runs the coarse pass only (at ``coarse_distance_m``, at most 30 iterations)."""
+    The coarse pass (at ``coarse_distance_m``, at most 30 iterations) may run on a sparser
+    ``coarse_target`` / ``coarse_points``; ``refine=False`` stops after it."""
     if start_xy is None:
         start_xy = tuple(target.points[:, :2].mean(axis=0))
     template_centre = template_points[:, :2].mean(axis=0)
@@ -109,9 +111,11 @@ def register_upright(template_points: np.ndarray, target: Target, yaw_deg: float
     offset = np.asarray(start_xy) - rotation @ template_centre
     init = upright_matrix(yaw_deg, (offset[0], offset[1], floor_z))
     source = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(template_points))
+    coarse_source = source if coarse_points is None else o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(coarse_points))
     registration = o3d.pipelines.registration
     coarse = registration.registration_icp(
-        source, target.cloud, coarse_distance_m, init, _estimation(),
+        coarse_source, (coarse_target or target).cloud, coarse_distance_m, init, _estimation(),
         registration.ICPConvergenceCriteria(max_iteration=min(30, max_iterations)))
     matrix = np.asarray(coarse.transformation)
     if refine:

@@ -29,7 +29,7 @@ class Corruption:
     drop_downward: bool = True
     leg_cut_fraction: float = 0.0  # chairs whose lowest leg part is detached as a fragment
     leg_cut_gap_m: float = 0.005
-    floaters_per_object: int = 0
+    floaters_per_object: int = 0  # tiny separate instances (5 points) scattered ~0.4 m around each object
     split_seat_back_fraction: float = 0.0
 
 
@@ -105,11 +105,11 @@ def instances_from_scene(truth: Scene, corruption: Corruption = Corruption(), se
             body = points[~low & ~slab]
             parts = [body] + _legs(cut)
         for part in parts:
-            if corruption.floaters_per_object:
-                centre = part.mean(axis=0)
-                floaters = centre + rng.normal(scale=0.4, size=(corruption.floaters_per_object, 3))
-                result.points.setdefault(obj.category, []).append(floaters)
             result.points.setdefault(obj.category, []).append(part)
+        centre = points.mean(axis=0)
+        for _ in range(corruption.floaters_per_object):  # each floater: its own tiny component (5 points, ~1 cm)
+            blob = centre + rng.normal(scale=0.4, size=3) + rng.normal(scale=0.005, size=(5, 3))
+            result.points.setdefault(obj.category, []).append(blob)
     for patch in truth.patches:
         n = max(30, int(patch.area / corruption.spacing_m ** 2))
         xy = rng.uniform(-0.5, 0.5, size=(n, 2)) * patch.size + patch.centre

@@ -11,7 +11,7 @@ from roomflow.fit.synthetic import Corruption, instances_from_scene
 NOMINAL = NominalSize.from_extents((0.5, 0.5, 0.9))
 
 
-def _tiered_row(split: float) -> tuple[Scene, list[Fragment]]:
+def _tiered_row(split: float, floaters: int = 0) -> tuple[Scene, list[Fragment]]:
     shell = RoomShell(kind="tiered", size=(4.0, 3.0, 3.0), tiers=[Tier(axis="y", start=1.5, end=3.0, floor_z=0.25)])
     objects = []
     for row, (y, z) in enumerate(((1.0, 0.0), (2.2, 0.25))):
@@ -20,15 +20,15 @@ def _tiered_row(split: float) -> tuple[Scene, list[Fragment]]:
                                        pose=Pose(position=(0.8 + 0.8 * k, y, z), yaw_deg=-90.0),
                                        size=(0.5, 0.5, 0.9)))
     scene = Scene(shell=shell, objects=objects)
-    sampled = instances_from_scene(scene, Corruption(split_seat_back_fraction=split), seed=5)
+    sampled = instances_from_scene(scene, Corruption(split_seat_back_fraction=split, floaters_per_object=floaters), seed=5)
     return scene, [Fragment(p, np.zeros((len(p), 3), np.uint8), [i]) for i, p in enumerate(sampled.points["chair"])]
 
 
 def test_split_chairs_on_tiers_are_merged_back():
-    scene, fragments = _tiered_row(split=1.0)
-    assert len(fragments) == 16  # every chair came as seat + back
+    scene, fragments = _tiered_row(split=1.0, floaters=3)
+    assert len(fragments) == 32  # every chair came as seat + back, each with a floater instance
     merged, pairs = merge_tier_duplicates(fragments, NOMINAL, scene.shell.floor_height_at)
-    assert pairs == 8 and len(merged) == 8
+    assert pairs == 8 and len(merged) == 24  # floaters are never a chair's other half
     kept, _ = size_filter(merged, NOMINAL)
     assert len(kept) == 8
     truth = np.array([o.pose.position[:2] for o in scene.objects])
