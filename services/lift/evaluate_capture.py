@@ -20,11 +20,12 @@ import numpy as np
 
 from roomflow.contracts.capture import CaptureManifest
 from roomflow.contracts.loading import load_model
-from roomflow.formats.cloud import CloudWriter, open_cloud, make_cloud, xyz_of
+from roomflow.formats.cloud import CloudWriter, make_cloud
 from roomflow.geometry.rig import RigParams, truth_camera_set
 from roomflow.instance.stage import InstanceParams, instance
 from roomflow.lift.boxscene import stage_context
-from roomflow.lift.evaluation import covered_instances, point_truth, precision_recall
+from roomflow.contracts.cameras import CameraSet
+from roomflow.lift.evaluation import PointTruth, covered_instances, precision_recall
 from roomflow.lift.stage import LiftParams, lift
 from roomflow.segment.stage import SegmentParams, segment
 
@@ -32,8 +33,12 @@ log = logging.getLogger("roomflow.lift.evaluate")
 
 
 def oracle_inputs(capture_dir: Path, work: Path, size_px: int, stride: int, floater_share: float,
-                  noise_m: float, seed: int = 0) -> tuple[Path, Path]:
-    """cameras.json (true rig views) and cloud.npy (truth depth + noise + floaters) for the capture."""
+                  noise_m: float, seed: int = 0) -> tuple[Path, Path, PointTruth]:
+    """cameras.json (true rig views), cloud.npy (truth depth + noise + floaters) and each point's truth.
+
+    The truth is the provenance of each point: the instance / category of the equirect pixel it was
+    back-projected from; points the nerf oracle moved into free space (floaters: distance off the
+    rendered depth by more than 5 cm + 5 sigma of the noise) get instance -1."""
     from roomflow.nerf.oracle_cloud import OracleParams, oracle_chunks
 
     manifest = load_model(CaptureManifest, capture_dir / "capture.json")
@@ -43,10 +48,21 @@ def oracle_inputs(capture_dir: Path, work: Path, size_px: int, stride: int, floa
     cameras_path.write_text(cameras.model_dump_json())
     cloud_path = work / "cloud.npy"
     params = OracleParams(pixel_stride=stride, noise_m=noise_m, floater_share=floater_share, seed=seed)
+    records = [f for f in manifest.frames if f.depth and f.centre is not None]  # as oracle_chunks
+    instances, categories = [], []
     with CloudWriter(cloud_path) as writer:
-        for xyz, rgb in oracle_chunks(manifest, capture_dir, None, params):
+        for record, (xyz, rgb) in zip(records, oracle_chunks(manifest, capture_dir, None, params)):
             writer.append(make_cloud(xyz, rgb))
-    return cameras_path, cloud_path
+            depth = np.load(capture_dir / record.depth)[::stride, ::stride]
+            with np.load(capture_dir / record.labels) as archive:
+                instance_map = archive["instance"][::stride, ::stride]
+                category_map = archive["category"][::stride, ::stride]
+            valid = depth > 0
+            moved = np.abs(np.linalg.norm(xyz - np.asarray(record.centre), axis=1) - depth[valid]) > 0.05 + 5 * noise_m
+            instances.append(np.where(moved, -1, instance_map[valid]).astype(np.int32))
+            categories.append(np.where(moved, -1, category_map[valid].astype(np.int16)))
+    truth = PointTruth(np.concatenate(instances), np.concatenate(categories), list(manifest.categories))
+    return cameras_path, cloud_path, truth
 
 
 def evaluate(capture_dir: Path, work: Path, size_px: int = 480, stride: int = 4, floater_share: float = 0.05,
@@ -56,7 +72,7 @@ def evaluate(capture_dir: Path, work: Path, size_px: int = 480, stride: int = 4,
     work.mkdir(parents=True, exist_ok=True)
     timings = {}
     started = time.perf_counter()
-    cameras, cloud = oracle_inputs(capture_dir, work, size_px, stride, floater_share, noise_m)
+    cameras, cloud, truth = oracle_inputs(capture_dir, work, size_px, stride, floater_share, noise_m)
     timings["inputs_s"] = time.perf_counter() - started
     started = time.perf_counter()
     masks = segment(stage_context("segment", {"cameras": cameras, "capture": capture_dir}, work / "segment"),
@@ -70,10 +86,8 @@ def evaluate(capture_dir: Path, work: Path, size_px: int = 480, stride: int = 4,
     instances = instance(stage_context("instance", {"lifted": lifted["lifted"]}, work / "instance"),
                          instance_params or InstanceParams(categories=list(categories)))["instances"]
     timings["instance_s"] = time.perf_counter() - started
-    started = time.perf_counter()
-    truth = point_truth(xyz_of(open_cloud(cloud)), capture_dir)
-    timings["truth_s"] = time.perf_counter() - started
-    report = {"points": int(len(truth.instance)), "views": int(lift_ctx.figures.get("point_views", 0)),
+    report = {"points": int(len(truth.instance)), "point_views": int(lift_ctx.figures.get("point_views", 0)),
+              "views": len(load_model(CameraSet, cameras).views), "floaters": int((truth.instance < 0).sum()),
               "timings": {k: round(v, 1) for k, v in timings.items()}, "categories": {}}
     for category in categories:
         index = np.load(lifted["lifted"] / f"{category}.npz")["index"]
