@@ -30,12 +30,20 @@ class ResultTimeout(TransientError):
     """No result arrived for a job within the timeout."""
 
 
-async def connect(nats_url: str):
-    """A NATS connection and its JetStream context, with the roomflow streams in place."""
+async def connect(nats_url: str, wait_s: float = 30.0):
+    """A NATS connection and its JetStream context, with the roomflow streams in place.
+
+    Waits at most wait_s seconds for the first connection (nats-py alone would retry for minutes);
+    once connected, it reconnects for as long as it takes (results of hour-long jobs still arrive).
+    """
     import nats
 
     try:
-        nc = await nats.connect(nats_url, name="roomflow-client", connect_timeout=5)
+        nc = await asyncio.wait_for(nats.connect(nats_url, name="roomflow-client", connect_timeout=5,
+                                                 max_reconnect_attempts=-1), timeout=wait_s)
+    except asyncio.TimeoutError:
+        raise RoomflowError(f"cannot connect to NATS at {nats_url} within {wait_s:.0f} s",
+                            hint="check the URL and that nats-server runs with JetStream (-js)") from None
     except Exception as error:  # noqa: BLE001 - one clear line
         raise RoomflowError(f"cannot connect to NATS at {nats_url}: {error}",
                             hint="check the URL and that nats-server runs with JetStream (-js)") from None
@@ -116,12 +124,17 @@ class BusExecutor:
     plain synchronous code. Use as a context manager or call :meth:`close`.
     """
 
-    def __init__(self, nats_url: str, timeout_s: float = 3600.0, log_every_s: float = 30.0) -> None:
+    def __init__(self, nats_url: str, timeout_s: float = 3600.0, log_every_s: float = 30.0,
+                 connect_wait_s: float = 30.0) -> None:
         self.nats_url, self.timeout_s, self.log_every_s = nats_url, timeout_s, log_every_s
         self._loop = asyncio.new_event_loop()
         self._thread = threading.Thread(target=self._loop.run_forever, name="roomflow-bus-client", daemon=True)
         self._thread.start()
-        self._nc, self._js = self._call(connect(nats_url))
+        try:
+            self._nc, self._js = self._call(connect(nats_url, connect_wait_s))
+        except BaseException:
+            self._stop_loop()
+            raise
 
     def _call(self, coroutine: Coroutine[Any, Any, T]) -> T:
         return asyncio.run_coroutine_threadsafe(coroutine, self._loop).result()
@@ -142,6 +155,9 @@ class BusExecutor:
             self._call(self._nc.drain())
         except Exception:  # noqa: BLE001 - closing anyway
             pass
+        self._stop_loop()
+
+    def _stop_loop(self) -> None:
         self._loop.call_soon_threadsafe(self._loop.stop)
         self._thread.join(timeout=5)
         self._loop.close()

@@ -180,7 +180,12 @@ class Worker:
             name=durable, durable_name=durable, ack_policy=AckPolicy.EXPLICIT, deliver_policy=DeliverPolicy.ALL,
             ack_wait=self.config.ack_wait_s, max_deliver=self.config.max_deliver,
             filter_subject=job_subject(self.spec.name), max_ack_pending=-1)
-        await self.js.add_consumer(JOBS_STREAM, config=consumer)  # create, or update ack_wait/max_deliver
+        try:
+            await self.js.add_consumer(JOBS_STREAM, config=consumer)  # create, or update ack_wait/max_deliver
+        except Exception as error:  # noqa: BLE001 - e.g. an old consumer with settings that cannot change
+            raise RoomflowError(f"cannot create or update the JetStream consumer {durable!r} on {JOBS_STREAM}: "
+                                f"{error}", hint=f"delete it (nats consumer rm {JOBS_STREAM} {durable}) and "
+                                "restart the workers") from None
         self.subscription = await self.js.pull_subscribe_bind(durable=durable, stream=JOBS_STREAM)
         # a job whose every delivery died unacked (worker killed, OOM, hung) is dead-lettered by one
         # worker of the stage (queue group) when JetStream gives up on it

@@ -205,3 +205,16 @@ def test_unreachable_nats_is_one_clear_error_and_sigterm_ends_the_wait(tmp_path)
     started = time.monotonic()
     asyncio.run(stopped_while_connecting())
     assert time.monotonic() - started < 5
+
+
+def test_bus_executor_with_no_nats_fails_fast_with_the_url():
+    import time
+
+    from roomflow.bus.client import BusExecutor
+    from roomflow.errors import RoomflowError
+
+    url = f"nats://127.0.0.1:{_closed_port()}"
+    started = time.monotonic()
+    with pytest.raises(RoomflowError, match=f"cannot connect to NATS at {url}"):
+        BusExecutor(url, connect_wait_s=1.0)
+    assert time.monotonic() - started < 5
