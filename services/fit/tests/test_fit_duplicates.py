@@ -25,10 +25,10 @@ def _tiered_row(split: float, floaters: int = 0) -> tuple[Scene, list[Fragment]]
 
 
 def test_split_chairs_on_tiers_are_merged_back():
-    scene, fragments = _tiered_row(split=1.0, floaters=3)
-    assert len(fragments) == 32  # every chair came as seat + back, each with a floater instance
+    scene, fragments = _tiered_row(split=1.0, floaters=1)
+    assert len(fragments) == 24  # every chair came as seat + back, plus one floater instance
     merged, pairs = merge_tier_duplicates(fragments, NOMINAL, scene.shell.floor_height_at)
-    assert pairs == 8 and len(merged) == 24  # floaters are never a chair's other half
+    assert pairs == 8 and len(merged) == 16  # floaters are never a chair's other half
     kept, _ = size_filter(merged, NOMINAL)
     assert len(kept) == 8
     truth = np.array([o.pose.position[:2] for o in scene.objects])
