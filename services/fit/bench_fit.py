@@ -3,11 +3,14 @@
 Input (stated with every figure): the synth preset's TRUE scene (roomflow.synth layout, no
 rendering), its objects' asset meshes sampled at 8 mm with 3 mm noise, faces turned away from four
 cameras at 1.5 m or facing down removed, 30% of chairs with legs cut off 5 mm below the body
-(one fragment per leg), 3 floaters per object, (auditorium) 15% of chairs split into seat and back
-parts; the room cloud is the shell sampled at 3 cm with 3 mm noise and 20k floaters. Scored with
+(one fragment per leg), 3 floaters per object (each a separate 5-point instance), (auditorium)
+15% of chairs split into seat and back parts 6 cm apart; the room cloud is the shell sampled at 3 cm with 3 mm noise and 20k floaters. Scored with
 roomflow.evaluate.scoring.evaluate_scenes.
 
-    .venv/bin/python -m roomflow.fit.bench_fit [preset ...]
+    .venv/bin/python -m roomflow.fit.bench_fit [preset ...]   (or: healing)
+
+Objects are sampled one by one, so there is no occlusion BETWEEN objects (a chair under a table
+is fully visible) and the instance split is the truth's: this measures fitting, not segmentation.
 """
 
 from __future__ import annotations
