@@ -11,22 +11,25 @@ ENV DEBIAN_FRONTEND=noninteractive \
     TCNN_CUDA_ARCHITECTURES="80;86;89;90" \
     TORCH_CUDA_ARCH_LIST="8.0;8.6;8.9;9.0"
 
-# Python 3.11 (Ubuntu 22.04 universe); build tools for tiny-cuda-nn; open3d/OpenCV runtime libraries
+# Python 3.11 for roomflow, Ubuntu's 3.10 for nerfstudio (as docker/nerfstudio/Dockerfile); build tools
+# for tiny-cuda-nn; open3d/OpenCV runtime libraries
 RUN apt-get update \
- && apt-get install -y --no-install-recommends python3.11 python3.11-venv python3.11-dev build-essential git \
+ && apt-get install -y --no-install-recommends python3.11 python3.11-venv python3.10 python3.10-venv \
+      python3.10-dev build-essential git \
       ninja-build libusb-1.0-0 libgl1 libglib2.0-0 libgomp1 ffmpeg tini \
  && rm -rf /var/lib/apt/lists/*
 
 # nerfstudio pins old opencv/protobuf, so it gets its own venv; the stage calls its CLIs
 # (ns-train, ns-export) as subprocesses, found on PATH. CUDA 12.4 torch first, so nerfstudio
 # does not pull a CPU build.
-RUN python3.11 -m venv /opt/nerfstudio \
+RUN python3.10 -m venv /opt/nerfstudio \
  && /opt/nerfstudio/bin/pip install --upgrade pip setuptools wheel \
  && /opt/nerfstudio/bin/pip install torch==2.4.1 torchvision==0.19.1 --index-url https://download.pytorch.org/whl/cu124 \
  && /opt/nerfstudio/bin/pip install nerfstudio==1.1.5 \
  && PATH=/opt/nerfstudio/bin:$PATH /opt/nerfstudio/bin/pip install --no-build-isolation \
       "git+https://github.com/NVlabs/tiny-cuda-nn/#subdirectory=bindings/torch" \
- && mkdir -p /opt/ns-bin && ln -s /opt/nerfstudio/bin/ns-* /opt/ns-bin/
+ && mkdir -p /opt/ns-bin && ln -s /opt/nerfstudio/bin/ns-* /opt/ns-bin/ \
+ && /opt/ns-bin/ns-export pointcloud --help > /dev/null
 
 # roomflow in its own venv; only the ns-* entry points of the nerfstudio venv are on PATH
 RUN python3.11 -m venv /opt/venv

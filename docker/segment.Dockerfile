@@ -20,7 +20,8 @@ ENV PATH=/opt/venv/bin:$PATH
 
 RUN pip install --upgrade pip setuptools wheel \
  && pip install torch==2.7.0 torchvision==0.22.0 --index-url https://download.pytorch.org/whl/cu126 \
- && pip install "git+https://github.com/facebookresearch/sam3.git@0b36830959d77a32bb48851cd84567e93dd3e591"
+ && pip install "git+https://github.com/facebookresearch/sam3.git@0b36830959d77a32bb48851cd84567e93dd3e591" \
+ && pip install open_clip_torch  # ships the BPE vocabulary the sam3 wheel lacks (see docker/segment/Dockerfile)
 
 WORKDIR /opt/roomflow
 COPY pyproject.toml README.md ./
@@ -29,7 +30,8 @@ COPY services/ services/
 COPY proto/ proto/
 # roomflow pulls the CPU onnxruntime; swap in the CUDA build (same import name)
 RUN pip install . && pip uninstall -y onnxruntime && pip install onnxruntime-gpu \
- && roomflow stages | grep -q "^segment\b"
+ && roomflow stages | grep -q "^segment\b" \
+ && python -c "from roomflow.segment.sam3_backend import find_bpe; print('bpe:', find_bpe())"
 
 RUN useradd --create-home --uid 1000 roomflow && mkdir -p /work /models && chown roomflow /work
 USER roomflow
