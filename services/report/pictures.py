@@ -11,7 +11,8 @@ from roomflow.contracts.scene import Scene
 
 
 def top_view_png(cloud: np.ndarray | None, scene: Scene | None, path: Path, max_points: int = 150_000) -> Path:
-    """Plan view (x right, y up, metres): cloud points coloured by RGB, objects as footprints, vents dashed."""
+    """Plan view (x right, y up, metres): cloud points between 5 cm and 2 m (no floor or ceiling)
+    coloured by RGB, objects as footprints with a line to their front, vents dashed."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -23,10 +24,11 @@ def top_view_png(cloud: np.ndarray | None, scene: Scene | None, path: Path, max_
         rng = np.random.default_rng(0)
         chosen = rng.choice(len(cloud), size=min(max_points, len(cloud)), replace=False)
         sample = np.asarray(cloud[np.sort(chosen)])
-        below_ceiling = sample["z"] < (scene.shell.size[2] - 0.1 if scene else np.inf)
-        sample = sample[below_ceiling]
+        ceiling = scene.shell.size[2] if scene else np.inf
+        furniture_band = (sample["z"] > 0.05) & (sample["z"] < min(2.0, ceiling - 0.1))  # no floor, no ceiling
+        sample = sample[furniture_band]
         colours = np.stack([sample["r"], sample["g"], sample["b"]], axis=1) / 255.0
-        axes.scatter(sample["x"], sample["y"], s=0.3, c=colours, linewidths=0, alpha=0.6)
+        axes.scatter(sample["x"], sample["y"], s=1.0, c=colours, linewidths=0, alpha=0.7)
     if scene is not None:
         lx, ly, _ = scene.shell.size
         axes.add_patch(Rectangle((0, 0), lx, ly, fill=False, edgecolor="black", linewidth=1.5))
