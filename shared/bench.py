@@ -17,8 +17,15 @@ from pathlib import Path
 SERVICES = Path(__file__).resolve().parent.parent / "services"
 
 
+CORE = Path(__file__).resolve().parent
+
+
 def bench_modules() -> list[str]:
-    return sorted(f"roomflow.{path.parent.name}.{path.stem}" for path in SERVICES.glob("*/bench_*.py"))
+    """Benchmark modules of the services and of the core package (e.g. roomflow.bus.bench_bus)."""
+    services = [f"roomflow.{path.parent.name}.{path.stem}" for path in SERVICES.glob("*/bench_*.py")]
+    core = [f"roomflow.{path.parent.relative_to(CORE).as_posix().replace('/', '.')}.{path.stem}"
+            for path in CORE.glob("*/bench_*.py")]
+    return sorted(services + core)
 
 
 def main(argv: list[str] | None = None) -> int:
