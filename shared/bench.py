@@ -43,8 +43,11 @@ def main(argv: list[str] | None = None) -> int:
         try:
             module = importlib.import_module(name)
             entry = getattr(module, "main")
-            if "quick" in inspect.signature(entry).parameters:
+            parameters = inspect.signature(entry).parameters
+            if "quick" in parameters:
                 entry(quick=args.quick)
+            elif "argv" in parameters:
+                entry([])  # its own argparse: defaults, not this command line
             else:
                 entry()
         except Exception as error:  # noqa: BLE001 - one broken benchmark must not hide the others

@@ -121,7 +121,7 @@ def cmd_worker(args: argparse.Namespace) -> int:
 
     return run_worker(stage=args.stage, nats_url=args.nats, store_url=args.store,
                       metrics_port=args.metrics_port, ack_wait_s=args.ack_wait, max_deliver=args.max_deliver,
-                      heartbeat_s=args.heartbeat, work_root=args.work_dir)
+                      heartbeat_s=args.heartbeat, work_root=args.work_dir, metrics_host=args.metrics_host)
 
 
 def cmd_schemas(args: argparse.Namespace) -> int:
@@ -163,7 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
     worker.add_argument("stage")
     worker.add_argument("--nats", default="nats://127.0.0.1:4222", help="NATS server URL")
     worker.add_argument("--store", required=True, help="artifact store URL shared by all workers")
-    worker.add_argument("--metrics-port", type=int, default=0, help="Prometheus port on 127.0.0.1 (0 = off)")
+    worker.add_argument("--metrics-port", type=int, default=0, help="Prometheus port (0 = off)")
+    worker.add_argument("--metrics-host", default="127.0.0.1",
+                        help="address for the metrics server (default 127.0.0.1; 0.0.0.0 inside a pod for scraping)")
     worker.add_argument("--ack-wait", type=float, default=60.0, help="seconds before an unacked job is redelivered")
     worker.add_argument("--heartbeat", type=float, default=10.0, help="seconds between in-progress acks")
     worker.add_argument("--max-deliver", type=int, default=5, help="deliveries before a job is dead-lettered")

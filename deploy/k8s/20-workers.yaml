@@ -48,6 +48,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '10'
         - --ack-wait
@@ -132,6 +134,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '10'
         - --ack-wait
@@ -216,6 +220,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '30'
         - --ack-wait
@@ -306,6 +312,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '30'
         - --ack-wait
@@ -403,6 +411,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '10'
         - --ack-wait
@@ -487,6 +497,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '10'
         - --ack-wait
@@ -571,6 +583,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '10'
         - --ack-wait
@@ -655,6 +669,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '30'
         - --ack-wait
@@ -753,6 +769,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '30'
         - --ack-wait
@@ -851,6 +869,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '10'
         - --ack-wait
@@ -935,6 +955,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '10'
         - --ack-wait
@@ -1019,6 +1041,8 @@ spec:
         - $(ROOMFLOW_STORE_URL)
         - --metrics-port
         - $(ROOMFLOW_METRICS_PORT)
+        - --metrics-host
+        - 0.0.0.0
         - --heartbeat
         - '10'
         - --ack-wait

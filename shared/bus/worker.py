@@ -55,7 +55,8 @@ class WorkerConfig(BaseModel):
     stage: str
     nats_url: str = "nats://127.0.0.1:4222"
     store_url: str
-    metrics_port: int = Field(default=0, ge=0, le=65535, description="Prometheus port on 127.0.0.1; 0 = off")
+    metrics_port: int = Field(default=0, ge=0, le=65535, description="Prometheus port; 0 = off")
+    metrics_host: str = Field(default="127.0.0.1", description="address the metrics server binds (0.0.0.0 in a pod)")
     ack_wait_s: float = Field(default=60.0, gt=0, description="seconds without an ack/heartbeat before redelivery")
     heartbeat_s: float = Field(default=10.0, gt=0, description="seconds between in-progress acks")
     max_deliver: int = Field(default=5, ge=1, description="deliveries before a job is dead-lettered")
@@ -425,19 +426,20 @@ async def serve(config: WorkerConfig, store=None, metrics: WorkerMetrics | None 
             loop.add_signal_handler(signum, worker.stop)
         except (NotImplementedError, RuntimeError):  # not the main thread (tests)
             pass
-    worker.metrics.serve(config.metrics_port)
+    worker.metrics.serve(config.metrics_port, host=config.metrics_host)
     await worker.run()
 
 
 def run_worker(stage: str, nats_url: str, store_url: str, metrics_port: int = 0, ack_wait_s: float = 60.0,
-               max_deliver: int = 5, heartbeat_s: float = 10.0, work_root: str | Path | None = None) -> int:
+               max_deliver: int = 5, heartbeat_s: float = 10.0, work_root: str | Path | None = None,
+               metrics_host: str = "127.0.0.1") -> int:
     """Entry point of ``roomflow worker``: serve one stage until SIGTERM; 0 on a clean stop."""
     if heartbeat_s >= ack_wait_s:
         raise InputError(f"--heartbeat ({heartbeat_s} s) must be shorter than --ack-wait ({ack_wait_s} s)",
                          hint="e.g. --heartbeat 10 --ack-wait 60, or JetStream redelivers running jobs")
     config = WorkerConfig(stage=stage, nats_url=nats_url, store_url=store_url, metrics_port=metrics_port,
                           ack_wait_s=ack_wait_s, max_deliver=max_deliver, heartbeat_s=heartbeat_s,
-                          work_root=Path(work_root) if work_root else None)
+                          work_root=Path(work_root) if work_root else None, metrics_host=metrics_host)
     asyncio.run(serve(config))
     log.info("worker for %r stopped", stage)
     return 0
