@@ -3,7 +3,8 @@
 1. Fragments whose closest points are within ``delta_gap_m`` are linked (scipy cKDTree, only for
    pairs whose boxes come that close); bridge points are added along each link's closest pair at
    ``bridge_spacing_m`` by linear interpolation of position and colour. Two fragments that are each
-   already object-sized are never linked (they are two neighbouring objects, not one broken one).
+   already object-sized are never linked (they are two neighbouring objects, not one broken one),
+   nor two whose union would be larger than one object.
 2. Fragments still too small to be an object are merged into the nearest object-sized group within
    ``merge_radius_m`` when the result still has a plausible size. This is the fix for the reference
    trap where size filtering ran first and deleted 18 of 20 cut-off legs.
@@ -75,9 +76,24 @@ def bridge_points(p: np.ndarray, q: np.ndarray, colour_p: np.ndarray, colour_q: 
     return (1 - t) * p + t * q, colours
 
 
+def _plausible_union(a: Fragment, b: Fragment, nominal: NominalSize, max_size_ratio: float) -> bool:
+    """True when a and b together still fit one object (<= ``max_size_ratio`` x nominal)."""
+    return fits_one_object(merge([a, b]), nominal, max_size_ratio)
+
+
+def fits_one_object(fragment: Fragment, nominal: NominalSize, max_size_ratio: float) -> bool:
+    """Footprint long and short sides and height all within ``max_size_ratio`` x nominal."""
+    return (fragment.footprint.long <= max_size_ratio * nominal.long
+            and fragment.footprint.short <= max_size_ratio * nominal.short
+            and fragment.height <= max_size_ratio * nominal.height)
+
+
 def link_fragments(fragments: list[Fragment], nominal: NominalSize, delta_gap_m: float,
-                   bridge_spacing_m: float) -> list[Fragment]:
-    """Step 1: groups of fragments linked within ``delta_gap_m``, with bridge points."""
+                   bridge_spacing_m: float, max_size_ratio: float = 1.25) -> list[Fragment]:
+    """Step 1: groups of fragments linked within ``delta_gap_m``, with bridge points.
+
+    A link is made only when the two fragments together still fit one object (<= ``max_size_ratio``
+    x nominal): a floor patch or a neighbour touching a table is not part of it."""
     if len(fragments) < 2:
         return list(fragments)
     sized = [is_object_sized(f, nominal) for f in fragments]
@@ -89,7 +105,7 @@ def link_fragments(fragments: list[Fragment], nominal: NominalSize, delta_gap_m:
             continue
         big, small = (i, j) if len(fragments[i]) >= len(fragments[j]) else (j, i)
         found = closest_pair(fragments[big], trees[big], fragments[small], delta_gap_m)
-        if found is None:
+        if found is None or not _plausible_union(fragments[big], fragments[small], nominal, max_size_ratio):
             continue
         _, index_big, index_small = found
         edges.append((big, small))
@@ -141,8 +157,7 @@ def merge_small_fragments(fragments: list[Fragment], nominal: NominalSize, merge
             left.append(fragment)
             continue
         candidate = merge([fragments[best[1]], *(fragments[k] for k in joined[best[1]]), fragment])
-        if (candidate.footprint.long <= max_size_ratio * nominal.long
-                and candidate.height <= max_size_ratio * nominal.height):
+        if fits_one_object(candidate, nominal, max_size_ratio):
             joined[best[1]].append(index)
         else:
             left.append(fragment)

@@ -1,7 +1,8 @@
 """The fit pipeline: instances + room cloud -> Scene (METHOD.md steps 8-11 and 13, and past them).
 
-Order per furniture category: heal (link fragments, merge small ones) -> merge tier duplicates ->
-size classes (drop undersized, split oversized) -> fit (chairs: templates by ICP; tables:
+Order per furniture category: (tables) drop points on the floor under them -> heal (link
+fragments, merge small ones) -> merge tier duplicates -> size classes (drop undersized, split
+oversized) -> drop flat pieces whose top stays near the floor (floor patches in a mask) -> fit (chairs: templates by ICP; tables:
 procedural) -> overlap pass on real IoU. Vents become ceiling patches, people occupants, and the
 shell and monitor points come from the room cloud. Every step's counts and time go to the summary.
 """
@@ -26,7 +27,8 @@ from roomflow.fit.instances_io import CategoryInstances
 from roomflow.fit.monitors import default_monitors
 from roomflow.fit.overlap import drop_overlaps
 from roomflow.fit.sizing import NominalSize, size_filter
-from roomflow.fit.table_fit import TableFitSettings, fit_table
+from roomflow.fit.shell import floor_heights
+from roomflow.fit.table_fit import TableFitSettings, fit_table, top_height
 from roomflow.fit.templates import template_info
 from roomflow.fit.vents import VentSettings, fit_vents
 
@@ -51,6 +53,12 @@ class FitParams(BaseModel):
     undersized_ratio: float = Field(default=0.5, gt=0, lt=1, description="below this x nominal: false positive")
     oversize_ratio: float = Field(default=1.5, gt=1, description=">= this x nominal along an axis: split")
     min_points: int = Field(default=30, ge=1, description="fewer points: false positive")
+    strip_floor_m: dict[str, float] = Field(default={"table": 0.05},
+                                            description="per category: drop points this close above the floor "
+                                                        "(floor seen through a table's mask), m")
+    min_top_ratio: dict[str, float] = Field(default={"chair": 0.4, "table": 0.5},
+                                            description="per category: an object's top must reach this x nominal "
+                                                        "height above its floor (else a floor patch, dropped)")
     merge_tier_duplicates: bool = Field(default=True, description="merge stacked seat/back parts (tiers)")
     duplicate_max_gap_m: float = Field(default=0.25, gt=0, description="m")
     max_iterations: int = Field(default=500, ge=1, description="K_icp, ICP iterations per start")
@@ -83,22 +91,46 @@ def _floor_for(fragment: Fragment, shell: RoomShell) -> float:
     return float(candidates.max()) if len(candidates) else 0.0
 
 
+def _above_floor(fragment: Fragment, shell: RoomShell, clearance_m: float) -> Fragment:
+    """The fragment without its points within ``clearance_m`` above the floor under them."""
+    keep = fragment.points[:, 2] >= floor_heights(shell, fragment.points[:, :2]) + clearance_m
+    if keep.all():
+        return fragment
+    return Fragment(fragment.points[keep], fragment.colors[keep], list(fragment.instance_ids), list(fragment.flags))
+
+
+def _top_above_floor(fragment: Fragment, shell: RoomShell, category: str) -> float:
+    """Height (m) of the object's top above its floor: a table's dense top level, else the 98th percentile."""
+    floor_z = _floor_for(fragment, shell)
+    if category == "table":
+        return top_height(fragment.points, floor_z) - floor_z
+    return float(np.quantile(fragment.points[:, 2], 0.98)) - floor_z
+
+
 def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, params: FitParams,
              shell: RoomShell, report: FitReport, duplicates: bool) -> list[Fragment]:
     spacing = params.bridge_spacing_m or instances.spacing_m or 0.005
     started = time.perf_counter()
-    healed = heal(instances.fragments, nominal, gap, spacing, params.merge_radius_m)
+    fragments = instances.fragments
+    strip = params.strip_floor_m.get(instances.category)
+    if strip:
+        fragments = [f for f in (_above_floor(f, shell, strip) for f in fragments) if len(f)]
+    healed = heal(fragments, nominal, gap, spacing, params.merge_radius_m)
     healed_at = time.perf_counter()
     merged_pairs = 0
     if duplicates and params.merge_tier_duplicates:
         healed, merged_pairs = merge_tier_duplicates(healed, nominal, lambda x, y: shell.floor_height_at(x, y),
                                                      params.duplicate_max_gap_m)
     kept, dropped = size_filter(healed, nominal, params.undersized_ratio, params.oversize_ratio, params.min_points)
+    ratio = params.min_top_ratio.get(instances.category, 0.0)
+    standing = [f for f in kept if _top_above_floor(f, shell, instances.category) >= ratio * nominal.height]
+    flat = len(kept) - len(standing)
+    kept = standing
     report.timings_s[f"{instances.category}_healing"] = healed_at - started
     report.timings_s[f"{instances.category}_sizing"] = time.perf_counter() - healed_at
     report.steps[instances.category] = {
         "instances_in": len(instances.fragments), "after_healing": len(healed) + merged_pairs,
-        "duplicates_merged": merged_pairs, "undersized_dropped": len(dropped),
+        "duplicates_merged": merged_pairs, "undersized_dropped": len(dropped), "flat_dropped": flat,
         "split_segments": sum("split" in f.flags for f in kept), "objects": len(kept)}
     return kept
 

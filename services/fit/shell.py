@@ -117,6 +117,16 @@ def _refine_edges(points: np.ndarray, axis: int, low: float, floor_z: float, tie
     return [Tier(axis=t.axis, start=t.start, end=t.end, floor_z=t.floor_z) for t in refined]
 
 
+def floor_heights(shell: RoomShell, xy: np.ndarray) -> np.ndarray:
+    """Floor z (m) under each (x, y) row of ``xy``: vectorised RoomShell.floor_height_at."""
+    heights = np.zeros(len(xy))
+    for tier in shell.tiers:
+        coordinate = xy[:, 0] if tier.axis == "x" else xy[:, 1]
+        inside = (coordinate >= tier.start) & (coordinate < tier.end)
+        heights[inside] = np.maximum(heights[inside], tier.floor_z)
+    return heights
+
+
 def fit_shell(xyz: np.ndarray, settings: ShellSettings = ShellSettings(), seed: int = 0) -> ShellFit:
     """Room shell of a levelled cloud in the room frame (metres)."""
     xyz = np.asarray(xyz, dtype=np.float64)

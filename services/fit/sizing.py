@@ -39,12 +39,15 @@ class NominalSize:
 
 
 def classify(fragment: Fragment, nominal: NominalSize, undersized_ratio: float = 0.5,
-             oversize_ratio: float = 1.5, min_points: int = 30) -> SizeClass:
-    """Undersized when smaller than ``undersized_ratio`` x nominal in footprint AND height."""
+             oversize_ratio: float = 1.5, min_points: int = 30, thin_ratio: float = 0.3) -> SizeClass:
+    """Undersized when smaller than ``undersized_ratio`` x nominal in footprint AND height, or thinner
+    than ``thin_ratio`` x the nominal short side (a lone backrest, a strip of wall or floor)."""
     footprint = fragment.footprint
     if len(fragment) < min_points:
         return SizeClass.UNDERSIZED
     if max(footprint.long / nominal.long, fragment.height / nominal.height) < undersized_ratio:
+        return SizeClass.UNDERSIZED
+    if footprint.short < thin_ratio * nominal.short:
         return SizeClass.UNDERSIZED
     if footprint.long >= oversize_ratio * nominal.long or footprint.short >= oversize_ratio * nominal.short:
         return SizeClass.OVERSIZED

@@ -39,7 +39,7 @@ def vent_kind(size: tuple[float, float], exhaust_aspect_ratio: float) -> str:
 def fit_vents(fragments: list[Fragment], ceiling_z: float, room_xy: tuple[float, float],
               settings: VentSettings = VentSettings()) -> tuple[list[VentPatch], int]:
     """(patches, number of vent fragments dropped as too small / not on the ceiling)."""
-    joined = link_fragments(fragments, NominalSize(0.6, 0.6, 1.0), settings.link_gap_m, 0.01)
+    joined = link_fragments(fragments, NominalSize(0.6, 0.6, 1.0), settings.link_gap_m, 0.01, max_size_ratio=2.0)
     patches: list[VentPatch] = []
     dropped = 0
     counters = {"supply": 0, "exhaust": 0}

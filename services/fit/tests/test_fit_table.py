@@ -1,0 +1,54 @@
+"""Tables: PCA + ICP yaw and size of the procedural table; floor patches and a tucked chair's seat
+in the table mask are not tables (the failure seen on the real tiny lift -> instance output)."""
+
+import numpy as np
+import pytest
+
+from roomflow import assets
+from roomflow.contracts.scene import Pose, ProceduralTable, RoomShell, SceneObject
+from roomflow.fit.fragments import Fragment
+from roomflow.fit.instances_io import CategoryInstances
+from roomflow.fit.pipeline import FitParams, fit_scene
+from roomflow.fit.registration import angle_difference_deg
+from roomflow.fit.synthetic import Corruption, sample_visible
+from roomflow.fit.table_fit import fit_table
+
+CAMERAS = np.array([[0.5, 0.5, 1.5], [3.5, 0.5, 1.5], [0.5, 3.5, 1.5], [3.5, 3.5, 1.5]])
+
+
+def _table_points(yaw: float, seed: int = 0) -> tuple[SceneObject, np.ndarray]:
+    table = SceneObject(id="t", category="table", procedural=ProceduralTable(top_length=1.1, top_width=0.5, height=0.74),
+                        pose=Pose(position=(2.0, 2.0, 0.0), yaw_deg=yaw), size=(1.1, 0.5, 0.74))
+    points, _ = sample_visible(assets.object_mesh(table), Corruption(), CAMERAS, np.random.default_rng(seed))
+    return table, points
+
+
+def _fragment(points: np.ndarray, index: int) -> Fragment:
+    return Fragment(points, np.zeros((len(points), 3), np.uint8), [index])
+
+
+@pytest.mark.parametrize("yaw", [0.0, 33.0, 121.0])
+def test_table_size_and_yaw(yaw):
+    _, points = _table_points(yaw)
+    placement = fit_table(_fragment(points, 0), floor_z=0.0)
+    table = placement.procedural
+    assert table.top_length == pytest.approx(1.1, abs=0.03) and table.top_width == pytest.approx(0.5, abs=0.03)
+    assert table.height == pytest.approx(0.74, abs=0.01)
+    assert angle_difference_deg(placement.yaw_deg, yaw, 180.0) < 2
+    assert np.hypot(placement.position[0] - 2.0, placement.position[1] - 2.0) < 0.02
+    assert placement.fitness >= 0.3 and "low_confidence" not in placement.flags
+
+
+def test_floor_patch_and_tucked_seat_in_the_table_mask_are_not_tables():
+    _, points = _table_points(0.0)
+    rng = np.random.default_rng(1)
+    floor = np.column_stack([rng.uniform(0.5, 1.9, 3000), rng.uniform(1.0, 2.8, 3000), rng.normal(0, 0.003, 3000)])
+    floor = np.vstack([floor, np.column_stack([np.full(150, 1.44), rng.uniform(1.5, 2.5, 150),
+                                               rng.uniform(0.05, 0.4, 150)])])  # and a strip of something
+    seat = np.column_stack([rng.uniform(1.6, 2.05, 2000), rng.uniform(1.55, 1.95, 2000), rng.uniform(0.42, 0.45, 2000)])
+    instances = {"table": CategoryInstances("table", [_fragment(points, 0), _fragment(floor, 1),
+                                                      _fragment(seat, 2)], 0.008)}
+    scene, report = fit_scene(instances, RoomShell(size=(4.0, 4.0, 2.8)), FitParams())
+    assert len(scene.objects) == 1
+    table = scene.objects[0].procedural
+    assert table.top_length == pytest.approx(1.1, abs=0.03) and table.top_width == pytest.approx(0.5, abs=0.03)
