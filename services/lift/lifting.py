@@ -3,6 +3,12 @@
 Pass 1 (votes): every point is projected into every view (lambda [u v 1]^T = K (R X + t));
 v_ij = 1 when it lands inside a kept mask of the category; c_j = sum_i v_ij, all categories in
 one projection (a per-pixel category bit field). Points with c_j >= tau_mv are the consensus.
+Addition to the published method (``min_vote_ratio`` rho, 0 turns it off): also require
+c_j >= rho * n_j, n_j = the number of views whose image the point projects into. The absolute
+tau_mv does not scale with the number of views: on classroom-mixed (320 views) background points
+behind chairs collect 11-21 votes (tau_mv = 10) and the union of depth bands keeps 93% of the
+consensus, so chair precision was 0.30; an object point is inside its masks in most views that
+see it (median ratio 0.57 for chairs), background in few (median 0.25).
 Pass 2 (depth band): per view, the consensus points that land inside that view's masks are
 grouped into S_patch x S_patch pixel patches; a point is kept when its depth z lies within
 median +- sigma * MAD of its patch in AT LEAST ONE view (union over views).
@@ -39,11 +45,13 @@ log = logging.getLogger("roomflow.lift")
 
 @dataclass(frozen=True)
 class CategoryRule:
-    """Per-category lifting parameters: S_patch in px of a ``reference_px`` wide view, sigma, tau_mv (views)."""
+    """Per-category lifting parameters: S_patch in px of a ``reference_px`` wide view, sigma, tau_mv (views),
+    min_vote_ratio rho (votes / views whose image holds the point; 0 = the published method)."""
 
     patch_px: int
     sigma: float
     tau_mv: int
+    min_vote_ratio: float = 0.0
 
 
 @dataclass
@@ -126,6 +134,7 @@ def lift_categories(cloud: np.ndarray, cameras: CameraSet, masks_dir: Path, inde
     ordered: OrderedCloud = order_cloud(cloud, block_points, scratch)
     count = len(cloud)
     votes = {c: np.zeros(count, dtype=np.uint16) for c in categories}
+    seen = np.zeros(count, dtype=np.uint16)  # n_j: views whose image holds the point
     computed, pairs_skipped, hits = 0, 0, 0
     steps = 2 * len(projectors)
     for step, projector in enumerate(projectors):
@@ -137,7 +146,9 @@ def lift_categories(cloud: np.ndarray, cameras: CameraSet, masks_dir: Path, inde
             lo, hi = ordered.starts[b], ordered.starts[b + 1]
             flat, _, _ = projector.pixels(np.asarray(ordered.xyz[:, lo:hi]))
             computed += hi - lo
-            hits += int(np.count_nonzero(flat >= 0))
+            in_image = flat >= 0
+            seen[lo:hi] += in_image
+            hits += int(np.count_nonzero(in_image))
             point_bits = bits[flat]  # flat = -1 reads the trailing 0
             for bit, category in enumerate(categories):
                 votes[category][lo:hi] += (point_bits >> bit) & 1
@@ -146,7 +157,9 @@ def lift_categories(cloud: np.ndarray, cameras: CameraSet, masks_dir: Path, inde
     if hits == 0:
         raise InputError("lift: no point of the cloud projects into any camera view (cloud outside every frustum)",
                          hint="the cloud and the cameras must be in the same frame (both room or both sfm)")
-    consensus = {c: np.flatnonzero(votes[c] >= rules[c].tau_mv) for c in categories}
+    consensus = {c: np.flatnonzero((votes[c] >= rules[c].tau_mv)
+                                   & (votes[c] >= rules[c].min_vote_ratio * seen.astype(np.float32)))
+                 for c in categories}
     keep = {c: np.zeros(len(consensus[c]), dtype=bool) for c in categories}
     points = {c: np.asarray(ordered.xyz[:, consensus[c]]) if len(consensus[c]) else np.zeros((3, 0), np.float32)
               for c in categories}

@@ -53,12 +53,12 @@ def order_cloud(cloud: np.ndarray, block_points: int, scratch: Path | None = Non
     low, high = np.full(3, np.inf), np.full(3, -np.inf)
     for _, records in iter_chunks(cloud, chunk_points):
         xyz = xyz_of(records)
-        low, high = np.minimum(low, xyz.min(axis=0)), np.maximum(high, xyz.max(axis=0))
+        low, high = np.fmin(low, np.nanmin(xyz, axis=0)), np.fmax(high, np.nanmax(xyz, axis=0))  # NaN points never project
     cells = 1 << GRID_BITS
     size = np.maximum(high - low, 1e-9) / cells
     keys = np.empty(count, dtype=np.uint16)
     for start, records in iter_chunks(cloud, chunk_points):
-        cell = np.clip(((xyz_of(records) - low) / size).astype(np.int64), 0, cells - 1)
+        cell = np.clip(np.nan_to_num((xyz_of(records) - low) / size), 0, cells - 1).astype(np.int64)
         keys[start:start + len(records)] = (_spread_bits(cell[:, 0]) | (_spread_bits(cell[:, 1]) << 1)
                                             | (_spread_bits(cell[:, 2]) << 2))
     order = np.argsort(keys, kind="stable")
@@ -88,5 +88,5 @@ def order_cloud(cloud: np.ndarray, block_points: int, scratch: Path | None = Non
     highs = np.empty((len(starts) - 1, 3), np.float32)
     for b in range(len(starts) - 1):
         block = xyz_sorted[:, starts[b]:starts[b + 1]]
-        lows[b], highs[b] = block.min(axis=1), block.max(axis=1)
+        lows[b], highs[b] = np.nanmin(block, axis=1), np.nanmax(block, axis=1)
     return OrderedCloud(order=order, xyz=xyz_sorted, starts=starts, lows=lows, highs=highs)

@@ -28,15 +28,18 @@ class CategoryLiftParams(BaseModel):
     patch_px: int = Field(ge=1, description="S_patch: patch edge in pixels of a 1200 px wide view (scaled with the width)")
     sigma: float = Field(gt=0, description="depth band half-width in MADs")
     tau_mv: int = Field(ge=1, description="consensus: minimum number of views whose masks hold the point")
+    min_vote_ratio: float = Field(default=0.0, ge=0, le=1, description=(
+        "consensus also needs votes >= ratio x views whose image holds the point (0 = the published method)"))
 
 
 def _default_rules() -> dict[str, CategoryLiftParams]:
-    """METHOD.md's chairs and tables; vents like tables (flat, far, seen by fewer views: small tau_mv, wide
-    band); persons like chairs (thin limbs, often occluded)."""
-    return {"chair": CategoryLiftParams(patch_px=32, sigma=0.75, tau_mv=10),
-            "table": CategoryLiftParams(patch_px=48, sigma=1.25, tau_mv=5),
-            "vent": CategoryLiftParams(patch_px=48, sigma=1.25, tau_mv=5),
-            "person": CategoryLiftParams(patch_px=32, sigma=0.75, tau_mv=10)}
+    """METHOD.md's S_patch, sigma, tau_mv for chairs and tables; vents like tables (flat, far, seen by fewer
+    views: small tau_mv, wide band); persons like chairs (thin limbs, often occluded). min_vote_ratio
+    (our addition, see roomflow.lift.lifting) measured on classroom-mixed: 0.45 chairs, 0.5 tables."""
+    return {"chair": CategoryLiftParams(patch_px=32, sigma=0.75, tau_mv=10, min_vote_ratio=0.45),
+            "table": CategoryLiftParams(patch_px=48, sigma=1.25, tau_mv=5, min_vote_ratio=0.5),
+            "vent": CategoryLiftParams(patch_px=48, sigma=1.25, tau_mv=5, min_vote_ratio=0.5),
+            "person": CategoryLiftParams(patch_px=32, sigma=0.75, tau_mv=10, min_vote_ratio=0.45)}
 
 
 class LiftParams(BaseModel):
@@ -70,8 +73,7 @@ def lift(ctx: StageContext, params: LiftParams) -> dict[str, Path]:
         if category not in params.rules:
             raise InputError(f"lift: no rule (patch_px, sigma, tau_mv) for category {category!r}",
                              hint="add it to params.rules")
-    rules = {c: CategoryRule(params.rules[c].patch_px, params.rules[c].sigma, params.rules[c].tau_mv)
-             for c in categories}
+    rules = {c: CategoryRule(**params.rules[c].model_dump()) for c in categories}
     result = lift_categories(cloud, cameras, masks_dir, index, rules, params.mad_floor, params.reference_px,
                              params.block_points, scratch=ctx.work_dir / "ordered_xyz.npy", progress=ctx.progress)
     (ctx.work_dir / "ordered_xyz.npy").unlink(missing_ok=True)

@@ -23,21 +23,21 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "segment" / "tests"
 
 
 def _rules(chair_tau: int, table_tau: int) -> dict:
-    return {**LiftParams().rules, "chair": {"patch_px": 32, "sigma": 0.75, "tau_mv": chair_tau},
-            "table": {"patch_px": 48, "sigma": 1.25, "tau_mv": table_tau}}
+    """The published consensus (no vote ratio) with tau_mv set for the view count."""
+    return {**LiftParams().rules, "chair": {"patch_px": 32, "sigma": 0.75, "tau_mv": chair_tau, "min_vote_ratio": 0},
+            "table": {"patch_px": 48, "sigma": 1.25, "tau_mv": table_tau, "min_vote_ratio": 0}}
 
 
 @pytest.mark.slow
 @pytest.mark.skipif(importlib.util.find_spec("roomflow.synth.generate") is None, reason="synth not installed")
 def test_tiny_oracle_precision_recall_and_coverage(tmp_path):
-    """tiny, 12 frames (96 views), truth-depth cloud with 5% floaters and 3 mm noise, oracle masks.
-    tau_mv 10 for chairs (METHOD.md) and for tables (the paper's 5 lets floor points through at 96 views)."""
+    """tiny, 12 frames (96 views), truth-depth cloud with 5% floaters and 3 mm noise, oracle masks, default
+    lift parameters (METHOD.md's S_patch, sigma, tau_mv plus the vote ratio)."""
     from roomflow.lift.evaluate_capture import evaluate
     from roomflow.synth.generate import SynthParams, synthesize
 
     synthesize(SynthParams(preset="tiny", frames=12, width=512, video=False), tmp_path / "capture")
-    report = evaluate(tmp_path / "capture", tmp_path / "work", size_px=160, stride=2,
-                      lift_params=LiftParams(rules=_rules(10, 10)))
+    report = evaluate(tmp_path / "capture", tmp_path / "work", size_px=160, stride=2)
     for category in ("chair", "table"):
         figures = report["categories"][category]
         assert figures["precision"] >= 0.95 and figures["recall"] >= 0.85, report

@@ -94,11 +94,11 @@ def test_votes_count_views_whose_masks_hold_the_point(case, tmp_path):
 
 
 def test_oracle_masks_lift_chairs_and_tables_against_truth(case, tmp_path):
-    """12 frames x 8 views, default corruption. tau_mv is a count of views: with 96 views (the paper had
-    664) chairs need 8 and tables 9 for the consensus to reject the background seen through masks."""
+    """The published consensus (no vote ratio), 12 frames x 8 views, default corruption. tau_mv is a count of
+    views: with 96 views (the paper had 664) chairs need 8 and tables 9 to reject the background."""
     case, masks = case
-    rules = {**LiftParams().rules, "chair": {"patch_px": 32, "sigma": 0.75, "tau_mv": 8},
-             "table": {"patch_px": 48, "sigma": 1.25, "tau_mv": 9}}
+    rules = {**LiftParams().rules, "chair": {"patch_px": 32, "sigma": 0.75, "tau_mv": 8, "min_vote_ratio": 0},
+             "table": {"patch_px": 48, "sigma": 1.25, "tau_mv": 9, "min_vote_ratio": 0}}
     out, ctx = _lift(case, masks, tmp_path, rules=rules)
     truth = point_truth(xyz_of(open_cloud(case.cloud)), case.capture)
     surface = case.truth_instance >= 0
@@ -145,3 +145,16 @@ def test_an_empty_required_category_is_an_error(case, tmp_path):
     with pytest.raises(InputError, match="not in the mask set"):
         _lift(case, masks, tmp_path / "b", categories=["sofa"])
     assert "person" in read_index(masks).categories
+
+
+def test_vote_ratio_rejects_the_background_the_published_consensus_keeps(case, tmp_path):
+    """Tables, 96 views: tau_mv = 5 alone keeps floor and chair points seen through table masks; the
+    default vote ratio (votes / views whose image holds the point >= 0.5) removes them."""
+    case, masks = case
+    paper_rules = {**LiftParams().rules, "table": {"patch_px": 48, "sigma": 1.25, "tau_mv": 5, "min_vote_ratio": 0.0}}
+    figures = {}
+    for name, rules in (("default", LiftParams().rules), ("paper", paper_rules)):
+        out, _ = _lift(case, masks, tmp_path / name, rules=rules, required=["table"])
+        figures[name] = precision_recall(np.load(out["lifted"] / "table.npz")["index"], case.truth_of("table"))
+    assert figures["paper"][0] < 0.8 and figures["default"][0] >= 0.95, figures
+    assert figures["default"][1] >= 0.95, figures
