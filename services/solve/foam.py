@@ -479,6 +479,7 @@ class FoamLog:
 
     times: list[float] = field(default_factory=list)
     stamps: list[float] = field(default_factory=list)  # perf_counter seconds at each ``Time =`` line
+    execution_times: list[float] = field(default_factory=list)  # solver CPU seconds ("ExecutionTime =")
     residuals: list[dict[str, float]] = field(default_factory=list)
     lines: int = 0
     parse_seconds: float = 0.0
@@ -493,12 +494,21 @@ class FoamLog:
         return (self.stamps[-1] - self.stamps[0]) / (len(self.stamps) - 1)
 
     @property
+    def cpu_seconds_per_step(self) -> float:
+        """Mean solver CPU seconds per time step from the ``ExecutionTime`` lines (robust to a
+        busy machine, unlike wall time; per rank in parallel runs; nan if < 2 lines)."""
+        if len(self.execution_times) < 2:
+            return float("nan")
+        return (self.execution_times[-1] - self.execution_times[0]) / (len(self.execution_times) - 1)
+
+    @property
     def final_residuals(self) -> dict[str, float]:
         """Initial residual of the last iteration per field."""
         return dict(self.residuals[-1]) if self.residuals else {}
 
 
 _TIME = re.compile(r"^Time = ([-+\deE.]+|nan|inf)\s*$")
+_EXECUTION = re.compile(r"^ExecutionTime = ([\deE.+-]+) s")
 _RESIDUAL = re.compile(r"Solving for (\w+), Initial residual = (\S+), Final residual = (\S+)")
 _FATAL = re.compile(r"FOAM FATAL (IO )?ERROR|Floating point exception \(core dumped\)|^#0\s+Foam::error")
 
@@ -567,6 +577,8 @@ def run_foam_app(app: str, case_dir: Path, args: Sequence[str] = (), log_path: P
                     last = parsed.residuals[-1] if parsed.residuals else {}
                     shown = " ".join(f"{k}={v:.2e}" for k, v in list(last.items())[:4])
                     progress.report(fraction, f"{app} t={value:g}/{end_time:g} {shown}".rstrip())
+            elif line.startswith("ExecutionTime") and (execution := _EXECUTION.match(line)) is not None:
+                parsed.execution_times.append(float(execution.group(1)))
             elif fatal is None and _FATAL.search(line):
                 fatal = line.strip()
             tail.append(line.rstrip())

@@ -194,6 +194,8 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
         "exhaust_flow_m3s": outlet_flow, "nominal_time_constant_s": tau,
         "seconds_per_simple_iteration": simple_log.seconds_per_step,
         "seconds_per_scalar_step": scalar_log.seconds_per_step,
+        "cpu_seconds_per_simple_iteration": simple_log.cpu_seconds_per_step,
+        "cpu_seconds_per_scalar_step": scalar_log.cpu_seconds_per_step,
     }
     (results_dir / "case_info.json").write_text(json.dumps(case_info, indent=1))
     if progress is not None:

@@ -124,3 +124,22 @@ def test_every_turbulence_model_runs_in_simplefoam(tmp_path, model):
     expected = "omega" if model == "kOmegaSST" else "epsilon"
     assert expected in parsed.final_residuals and "k" in parsed.final_residuals
     assert (tmp_path / "3" / "U").exists()
+
+
+def test_log_parser_reads_times_residuals_and_cpu_time(tmp_path, monkeypatch):
+    import os
+
+    lines = []
+    for step in range(1, 4):
+        lines += [f"Time = {step}", f"smoothSolver:  Solving for Ux, Initial residual = {0.1 / step}, Final residual = 0.001, "
+                  "No Iterations 2", f"DICPCG:  Solving for p, Initial residual = {0.2 / step}, Final residual = 0.002, "
+                  "No Iterations 9", f"ExecutionTime = {0.5 * step} s  ClockTime = {step} s"]
+    script = tmp_path / "okFoam"
+    script.write_text("#!/bin/sh\ncat <<'LOG'\n" + "\n".join(lines) + "\nEnd\nLOG\n")
+    script.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{tmp_path}:{os.environ['PATH']}")
+    parsed = run_foam_app("okFoam", tmp_path)
+    assert parsed.times == [1.0, 2.0, 3.0]
+    assert [r["p"] for r in parsed.residuals] == pytest.approx([0.2, 0.1, 0.2 / 3])
+    assert parsed.final_residuals["Ux"] == pytest.approx(0.1 / 3)
+    assert parsed.cpu_seconds_per_step == pytest.approx(0.5)
