@@ -18,7 +18,7 @@ from roomflow.errors import RoomflowError
 
 #: extra command modules, imported when present (a missing one is skipped)
 COMMAND_MODULES = [
-    "roomflow.demo",
+    "roomflow.report.demo",
     "roomflow.synth.cli",
     "roomflow.evaluate.cli",
     "roomflow.solve.cli",
