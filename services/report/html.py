@@ -122,33 +122,49 @@ def write_report(store, manifest: RunManifest | None, summary, config: RunConfig
 
 
 def _evaluation_rows(evaluation: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """One row per category and per vent kind, from an EvaluationReport."""
     if not evaluation:
         return []
-    categories = evaluation.get("categories") or {}
     rows = []
-    items = categories.items() if isinstance(categories, dict) else ((c.get("category"), c) for c in categories)
-    for name, figures in items:
-        row = {"category": name}
-        row.update({k: v for k, v in figures.items() if not isinstance(v, (dict, list)) and k != "category"})
-        rows.append(row)
+    for group in ("categories", "patches"):
+        for name, score in (evaluation.get(group) or {}).items():
+            rows.append({
+                "what": name if group == "categories" else f"{name} vent",
+                "true": score["true_count"], "found": score["pred_count"], "count error": score["count_error"],
+                "precision": score["precision"], "recall": score["recall"],
+                "centre median (cm)": score["centre_error_cm"].get("median"),
+                "centre p95 (cm)": score["centre_error_cm"].get("p95"),
+                "yaw median (deg)": (score.get("yaw_error_deg") or {}).get("median"),
+                "yaw p95 (deg)": (score.get("yaw_error_deg") or {}).get("p95"),
+                "size median (cm)": (score.get("size_error_cm") or {}).get("median"),
+            })
     return rows
 
 
+def _shell_rows(evaluation: dict[str, Any] | None) -> list[dict[str, Any]]:
+    shell = (evaluation or {}).get("shell")
+    if not shell:
+        return []
+    return [{"shell": "Lx, Ly, H (m)", "true": shell["true_size"], "reconstructed": shell["pred_size"],
+             "error (%)": shell["error_pct"], "volume error (%)": shell["volume_error_pct"],
+             "tiers true / found": f"{shell['tiers_true']} / {shell['tiers_pred']}"}]
+
+
 def _metrics_rows(metrics: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """The what-if table of a MetricsReport: one row per configuration x monitor (and volume average)."""
     if not metrics:
         return []
     rows = []
-    configurations = metrics.get("configurations") or {}
-    items = configurations.items() if isinstance(configurations, dict) else ((c.get("name"), c) for c in configurations)
-    for name, config in items:
-        monitors = config.get("monitors") or {}
-        monitor_items = monitors.items() if isinstance(monitors, dict) else ((m.get("id"), m) for m in monitors)
-        room = {k: v for k, v in config.items() if not isinstance(v, (dict, list))}
-        for monitor_id, figures in monitor_items:
-            row = {"configuration": name, "monitor": monitor_id}
-            row.update({k: v for k, v in figures.items() if not isinstance(v, (dict, list)) and k not in {"id"}})
-            row.update({k: v for k, v in room.items() if k not in row and k != "name"})
-            rows.append(row)
+    for row in metrics.get("what_if") or []:
+        configuration = (metrics.get("configurations") or {}).get(row["configuration"], {})
+        rows.append({
+            "configuration": row["configuration"], "monitor": row["monitor_id"],
+            "t50 (s)": row["t50_s"], "t80 (s)": row["t80_s"], "t90 (s)": row["t90_s"], "AUC (s)": row["auc_s"],
+            "C*(T)": row["c_star_end"], "mean age (s)": row["mean_age_s"], "ACH (1/h)": row["air_changes_per_hour"],
+            "t50 vs baseline": row.get("t50_change_vs_baseline"),
+            "cells": configuration.get("cells"),
+            "mass balance": "closes" if (configuration.get("mass_balance") or {}).get("closes") else "FAILS",
+        })
     return rows
 
 
@@ -178,12 +194,14 @@ def render_html(document: dict[str, Any], found: dict[str, Any]) -> str:
     evaluation_rows = _evaluation_rows(document.get("evaluation"))
     parts.append(_table(evaluation_rows) if evaluation_rows else "<p>no truth scene in this capture.</p>")
     if document.get("evaluation"):
-        shell = {k: v for k, v in document["evaluation"].items() if not isinstance(v, (dict, list))}
-        if shell:
-            parts.append(_table([shell]))
+        parts.append(_table(_shell_rows(document["evaluation"])))
+        parts.append(f"<p class='note'>objects matched to the truth per category (Hungarian assignment on centre "
+                     f"distance, gate {document['evaluation'].get('gate_m')} m); yaw modulo each template's symmetry.</p>")
     parts.append("<h2>Ventilation metrics</h2>")
     metric_rows = _metrics_rows(document.get("metrics"))
     parts.append(_table(metric_rows) if metric_rows else "<p>no CFD results in this run.</p>")
+    for failure in (document.get("metrics") or {}).get("failures") or []:
+        parts.append(f"<p class='bad'>{html.escape(failure)}</p>")
     if found.get("cfd_report"):
         parts.append(f"<p><a href='{found['cfd_report']}'>detailed CFD report</a></p>")
     parts.append("<h2>Pictures</h2>")
