@@ -33,7 +33,8 @@ class InstanceParams(BaseModel):
     categories: list[str] | None = Field(default=None, description="categories to separate (default: all lifted)")
     voxel_rule: Literal["spacing", "level"] = Field(
         default="spacing", description="spacing: voxel = spacing_factor x median NN spacing; level: max bbox extent / 2^level")
-    spacing_factor: float = Field(default=2.5, gt=0, description="voxel edge in median point spacings")
+    spacing_factor: float = Field(default=2.0, gt=0, description=(
+        "voxel edge in median point spacings (2.0: on classroom-mixed 2.5 joined two chairs 1.9 cm apart)"))
     level: int = Field(default=11, ge=1, le=20, description="octree level L of the paper's rule")
     min_points: dict[str, int] = Field(default_factory=lambda: dict(DEFAULT_MIN_POINTS),
                                        description="N_min per category (points); others use default_min_points")

@@ -87,9 +87,12 @@ def bench_lift(points: int, frames: int, work: Path) -> dict[str, float]:
     wall = time.perf_counter() - started
     views = len(cameras.views)
     figures = {"points": points, "views": views, "wall_s": wall, "baseline_points_per_s_per_view": baseline,
-               "points_per_s_per_view": points * views / wall, "projected_share": ctx.figures["point_views"] / (points * views),
+               "nominal_point_views_per_s": points * views / wall,
+               "projected_point_views_per_s": ctx.figures["point_views"] / wall,
+               "projected_share": ctx.figures["point_views"] / (points * views),
                "lifted_points": ctx.figures["lifted_chair"]}
-    figures["per_view_ratio"] = figures["points_per_s_per_view"] / baseline
+    figures["projected_ratio"] = figures["projected_point_views_per_s"] / baseline
+    figures["nominal_ratio"] = figures["nominal_point_views_per_s"] / baseline
     return figures
 
 
@@ -137,11 +140,13 @@ def main(quick: bool = False) -> None:
     lift_points, frames, instance_points = (1_000_000, 6, 1_000_000) if quick else (10_000_000, 25, 10_000_000)
     with tempfile.TemporaryDirectory() as folder:
         figures = bench_lift(lift_points, frames, Path(folder))
-    print(f"lift: {figures['points']:,} points x {figures['views']} views (1200 px) in {figures['wall_s']:.1f} s: "
-          f"{figures['points_per_s_per_view'] / 1e6:.1f} M points/s per view "
-          f"({figures['points_per_s_per_view'] * 1.0 / 1e6:.1f} M point-views/s in total); plain numpy projection "
-          f"{figures['baseline_points_per_s_per_view'] / 1e6:.1f} M points/s per view; ratio {figures['per_view_ratio']:.2f}; "
-          f"culling projected {figures['projected_share']:.1%} of the point-view pairs")
+    print(f"lift: {figures['points']:,} points x {figures['views']} views (1200 px), whole stage (ordering, votes, "
+          f"depth band, outputs) in {figures['wall_s']:.1f} s; plain numpy projection "
+          f"{figures['baseline_points_per_s_per_view'] / 1e6:.1f} M points/s per view")
+    print(f"  projected (after culling, both passes) {figures['projected_point_views_per_s'] / 1e6:.1f} M point-views/s "
+          f"= {figures['projected_ratio']:.2f} x plain; culling kept {figures['projected_share']:.1%} of the pairs")
+    print(f"  in total {figures['nominal_point_views_per_s'] / 1e6:.1f} M point-views/s (N x V / wall) "
+          f"= {figures['nominal_ratio']:.2f} x plain")
     result = bench_instance(instance_points)
     print(f"instance: {result['points']:,} points ({result['chairs']} chairs), voxel {result['voxel_m'] * 1000:.1f} mm: "
           f"voxel components {result['ours_s']:.2f} s, Open3D cluster_dbscan(eps = voxel diagonal) "
