@@ -9,6 +9,9 @@ symmetric-ish chairs. Here the backrest side is read from the points: the xy cen
 the top ``backrest_band`` of the chair's height lies behind the footprint centre (object -x), so the
 chair faces from the backrest through the centre. When that offset is clear (``>= prior_min_offset``
 x the nominal depth), candidates more than ``prior_window_deg`` from that facing are not chosen.
+When only the backrest is seen (no offset: the seat hidden behind a table), the chair borrows the
+facing its nearest clear neighbours agree on (rows face one way; flag ``facing_from_neighbours``),
+else it is flagged ``facing_unclear``.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ class ChairFitSettings:
     backrest_band: float = 0.35
     prior_min_offset: float = 0.2
     prior_window_deg: float = 60.0
+    max_shift_m: float = 0.3  # an ICP result farther than this from the points' footprint centre diverged
 
 
 @dataclass
@@ -77,22 +81,47 @@ def facing_prior(points: np.ndarray, floor_z: float, nominal: NominalSize, band:
     return math.degrees(math.atan2(towards_front[1], towards_front[0])) % 360.0
 
 
-def _choose(results, prior: float | None, window: float):
-    """Best score among candidates facing within ``window`` of the prior (all when none does / no prior)."""
-    allowed = [r for r in results if prior is None or angle_difference_deg(r.yaw_deg, prior) <= window]
-    return max(allowed or results, key=lambda r: r.score)
+def _choose(results, prior: float | None, window: float, centre=None, max_shift: float = float("inf")):
+    """Best score among candidates facing within ``window`` of the prior and staying within
+    ``max_shift`` m of the points' footprint ``centre`` (relaxed in that order when none does)."""
+    near = [r for r in results if centre is None or math.dist(r.position[:2], centre) <= max_shift]
+    pool = near or results
+    allowed = [r for r in pool if prior is None or angle_difference_deg(r.yaw_deg, prior) <= window]
+    return max(allowed or pool, key=lambda r: r.score)
+
+
+def neighbour_facing(centre: tuple[float, float], clear: list[tuple[tuple[float, float], float]],
+                     count: int = 3, reach_m: float = 2.5, min_agreement: float = 0.9) -> float | None:
+    """Yaw (deg) the ``count`` nearest chairs with a clear facing agree on (rows face one way), or None.
+
+    ``clear`` holds (footprint centre, facing yaw deg) of chairs whose backrest offset was clear;
+    agreement is the length of their mean unit facing vector (1 = identical)."""
+    if not clear:
+        return None
+    centres = np.array([c for c, _ in clear])
+    distances = np.linalg.norm(centres - np.asarray(centre), axis=1)
+    chosen = [i for i in np.argsort(distances)[:count] if distances[i] <= reach_m]
+    if not chosen:
+        return None
+    angles = np.radians([clear[i][1] for i in chosen])
+    mean = np.array([np.cos(angles).mean(), np.sin(angles).mean()])
+    if np.linalg.norm(mean) < min_agreement:
+        return None
+    return math.degrees(math.atan2(mean[1], mean[0])) % 360.0
 
 
 def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize, floor_z: float,
-              settings: ChairFitSettings = ChairFitSettings()) -> Placement:
+              settings: ChairFitSettings = ChairFitSettings(), fallback_prior: float | None = None) -> Placement:
     """Best template and upright pose for one chair's points.
 
     Coarse starts (8 yaws, coarse ICP only, on a 2x coarser target and a quarter of the template
     points) run for every template; the template and start with the best score (respecting the
     facing prior) get the 8 fine starts with the full ICP."""
+    centre = fragment.footprint.centre
     target = prepare_target(fragment.points, settings.voxel_m, settings.normal_radius_m)
     coarse_target = prepare_target(fragment.points, 2 * settings.voxel_m, 2 * settings.normal_radius_m)
     prior = facing_prior(fragment.points, floor_z, nominal, settings.backrest_band, settings.prior_min_offset)
+    borrowed = fallback_prior if prior is None else None
     coarse_yaws = [k * settings.coarse_step_deg for k in range(int(round(360 / settings.coarse_step_deg)))]
     best = None
     candidates: list[tuple[float, float]] = []
@@ -103,7 +132,8 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
                                    settings.coarse_distance_m, settings.max_iterations, refine=False)
                   for yaw in coarse_yaws]
         candidates.extend((r.yaw_deg, r.fitness) for r in coarse)
-        chosen = _choose(coarse, prior, settings.prior_window_deg)
+        chosen = _choose(coarse, prior if prior is not None else borrowed, settings.prior_window_deg,
+                         centre, settings.max_shift_m)
         if best is None or chosen.score > best[1].score:
             best = (template_id, chosen, template_points)
     template_id, best_coarse, template_points = best
@@ -114,13 +144,16 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
                              coarse_target=coarse_target, coarse_points=template_points[::4])
             for offset in offsets]
     candidates.extend((r.yaw_deg, r.fitness) for r in fine)
-    final = _choose(fine, prior, settings.prior_window_deg)
+    final = _choose(fine, prior if prior is not None else borrowed, settings.prior_window_deg,
+                    centre, settings.max_shift_m)
     extents = template_info(template_id).nominal_size
     flags = list(fragment.flags)
-    if final.fitness < settings.tau_fit:
+    if final.fitness < settings.tau_fit or math.dist(final.position[:2], centre) > settings.max_shift_m:
         flags.append("low_confidence")
-    if prior is None:
+    if prior is None and borrowed is None:
         flags.append("facing_unclear")
+    elif prior is None:
+        flags.append("facing_from_neighbours")
     return Placement("chair", final.position, final.yaw_deg, extents, final.fitness, template_id=template_id,
                      flags=sorted(set(flags)), instance_ids=list(fragment.instance_ids),
                      candidates=candidates, facing_prior_deg=prior)

@@ -24,8 +24,33 @@ class CategoryInstances:
     spacing_m: float | None
 
 
-def load_instances(folder: Path) -> dict[str, CategoryInstances]:
-    """Every category's instances as fragments (one per instance id). InputError on bad input."""
+def recover_dropped(points: np.ndarray, colors: np.ndarray, voxel_m: float, first_id: int,
+                    min_points: int) -> list[Fragment]:
+    """Fragments from the points the instance stage dropped (label -1): their 26-connected voxel
+    components (roomflow.instance.components) of at least ``min_points`` points, flagged 'recovered'.
+
+    The instance stage's default drops components under N_min before fit sees them: a sparse chair
+    (tucked under a table, seen by few views) or a cut-off leg would be lost. Fit's own healing and
+    size classes decide what they are."""
+    from roomflow.instance.components import voxel_components
+
+    if len(points) == 0:
+        return []
+    labels = voxel_components(points, voxel_m)
+    order = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[order], np.arange(labels.max() + 2))
+    fragments = []
+    for component in range(labels.max() + 1):
+        members = order[bounds[component]:bounds[component + 1]]
+        if len(members) >= min_points:
+            fragments.append(Fragment(points[members], colors[members].astype(np.uint8),
+                                      [first_id + len(fragments)], ["recovered"]))
+    return fragments
+
+
+def load_instances(folder: Path, recover: bool = True, recover_min_points: int = 30) -> dict[str, CategoryInstances]:
+    """Every category's instances as fragments (one per instance id), plus (``recover``) the
+    components of the points the instance stage dropped. InputError on bad input."""
     folder = Path(folder)
     index_path = folder / "instances.json"
     if not index_path.is_file():
@@ -58,6 +83,11 @@ def load_instances(folder: Path) -> dict[str, CategoryInstances]:
             chosen = labels == instance_id
             fragments.append(Fragment(points[chosen], colors[chosen].astype(np.uint8), [int(instance_id)]))
         spacing = info.get("spacing_m") if isinstance(info, dict) else None
+        dropped = labels < 0
+        if recover and dropped.any():
+            voxel = (info.get("voxel_size_m") if isinstance(info, dict) else None) or 2.5 * (spacing or 0.008)
+            first = int(labels.max()) + 1 if (~dropped).any() else 0
+            fragments += recover_dropped(points[dropped], colors[dropped], float(voxel), first, recover_min_points)
         result[category] = CategoryInstances(category, fragments, float(spacing) if spacing else None)
     if not any(c.fragments for c in result.values()):
         raise InputError(f"fit: the instance set in {folder} is empty (no labelled points in any category)",

@@ -19,7 +19,7 @@ from pydantic import BaseModel, Field
 
 from roomflow.contracts.scene import (MonitorPoint, Occupant, Pose, Provenance, RoomShell, Scene, SceneObject)
 from roomflow.errors import InputError
-from roomflow.fit.chair_fit import ChairFitSettings, Placement, fit_chair
+from roomflow.fit.chair_fit import ChairFitSettings, Placement, facing_prior, fit_chair, neighbour_facing
 from roomflow.fit.duplicates import merge_tier_duplicates
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.healing import heal
@@ -53,6 +53,9 @@ class FitParams(BaseModel):
     undersized_ratio: float = Field(default=0.5, gt=0, lt=1, description="below this x nominal: false positive")
     oversize_ratio: float = Field(default=1.5, gt=1, description=">= this x nominal along an axis: split")
     min_points: int = Field(default=30, ge=1, description="fewer points: false positive")
+    thin_ratio: dict[str, float] = Field(default={"chair": 0.0, "table": 0.3},
+                                         description="per category: footprint short side under this x nominal is "
+                                                     "no object (0 for chairs: a lone backrest above a table is one)")
     strip_floor_m: dict[str, float] = Field(default={"table": 0.05},
                                             description="per category: drop points this close above the floor "
                                                         "(floor seen through a table's mask), m")
@@ -71,6 +74,8 @@ class FitParams(BaseModel):
     exhaust_aspect_ratio: float = Field(default=1.5, gt=1,
                                         description="vent long/short side >= this: exhaust, else supply")
     monitor_height_m: float = Field(default=1.1, gt=0, description="monitor height above the local floor, m")
+    recover_dropped: bool = Field(default=True, description="re-use points the instance stage dropped (label -1) "
+                                                           "as fragments for healing and size classes")
     ignore_categories: list[str] = Field(default_factory=list, description="instance categories to skip")
     write_stl: bool = Field(default=False, description="also write one STL per object + furniture.stl")
 
@@ -121,7 +126,8 @@ def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, par
     if duplicates and params.merge_tier_duplicates:
         healed, merged_pairs = merge_tier_duplicates(healed, nominal, lambda x, y: shell.floor_height_at(x, y),
                                                      params.duplicate_max_gap_m)
-    kept, dropped = size_filter(healed, nominal, params.undersized_ratio, params.oversize_ratio, params.min_points)
+    kept, dropped = size_filter(healed, nominal, params.undersized_ratio, params.oversize_ratio, params.min_points,
+                                thin_ratio=params.thin_ratio.get(instances.category, 0.3))
     ratio = params.min_top_ratio.get(instances.category, 0.0)
     standing = [f for f in kept if _top_above_floor(f, shell, instances.category) >= ratio * nominal.height]
     flat = len(kept) - len(standing)
@@ -161,22 +167,31 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
                                                 params, shell, report, duplicates=True)]
     if "table" in instances:
         table_nominal = NominalSize.from_extents(params.table_nominal_size)
-        work += [("table", f) for f in _prepare(instances["table"], table_nominal, params.delta_gap_table_m,
-                                                params, shell, report, duplicates=False)]
+        work = [("table", f) for f in _prepare(instances["table"], table_nominal, params.delta_gap_table_m,
+                                               params, shell, report, duplicates=False)] + work
     started = time.perf_counter()
-    items = progress.track(work, desc="fitting") if progress is not None else work
+    floors = [_floor_for(fragment, shell) for _, fragment in work]
+    priors = [facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band, chair_settings.prior_min_offset)
+              if c == "chair" else None for (c, f), z in zip(work, floors)]
+    clear = [(f.footprint.centre, prior) for (c, f), prior in zip(work, priors) if c == "chair" and prior is not None]
+    items = progress.track(list(zip(work, floors, priors)), desc="fitting") if progress is not None \
+        else list(zip(work, floors, priors))
     chair_time = 0.0
-    for category, fragment in items:
-        floor_z = _floor_for(fragment, shell)
+    for (category, fragment), floor_z, prior in items:
         t0 = time.perf_counter()
         if category == "chair":
-            placements.append(fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings))
+            fallback = neighbour_facing(fragment.footprint.centre, clear) if prior is None else None
+            placements.append(fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings,
+                                        fallback))
             chair_time += time.perf_counter() - t0
         else:
             placements.append(fit_table(fragment, floor_z, table_settings))
     report.timings_s["fitting"] = time.perf_counter() - started
     n_chairs = sum(c == "chair" for c, _ in work)
     report.timings_s["per_chair"] = chair_time / n_chairs if n_chairs else 0.0
+    unconfirmed = [p for p in placements if "recovered" in p.flags and "low_confidence" in p.flags]
+    placements = [p for p in placements if not ("recovered" in p.flags and "low_confidence" in p.flags)]
+    report.steps["recovered_unconfirmed_dropped"] = len(unconfirmed)
     kept, overlapping = drop_overlaps(placements, params.iou_threshold)
     report.steps["overlap"] = {"dropped": len(overlapping)}
     objects = _objects(kept, shell)

@@ -84,7 +84,7 @@ def split_along_long_axis(fragment: Fragment, k: int) -> list[Fragment]:
 
 
 def size_filter(fragments: list[Fragment], nominal: NominalSize, undersized_ratio: float = 0.5,
-                oversize_ratio: float = 1.5, min_points: int = 30, max_depth: int = 3
+                oversize_ratio: float = 1.5, min_points: int = 30, max_depth: int = 3, thin_ratio: float = 0.3
                 ) -> tuple[list[Fragment], list[Fragment]]:
     """(kept single-object fragments, dropped undersized ones); oversized ones are split recursively."""
     kept: list[Fragment] = []
@@ -92,7 +92,7 @@ def size_filter(fragments: list[Fragment], nominal: NominalSize, undersized_rati
     pending = [(f, 0) for f in fragments]
     while pending:
         fragment, depth = pending.pop()
-        size_class = classify(fragment, nominal, undersized_ratio, oversize_ratio, min_points)
+        size_class = classify(fragment, nominal, undersized_ratio, oversize_ratio, min_points, thin_ratio)
         if size_class is SizeClass.UNDERSIZED:
             dropped.append(fragment)
         elif size_class is SizeClass.OVERSIZED and depth < max_depth:

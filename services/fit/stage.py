@@ -26,7 +26,8 @@ def summary_of(scene: Scene, report: FitReport) -> dict:
     counts["vent_exhaust"] = len(scene.exhaust_patches)
     counts["occupants"] = len(scene.occupants)
     flagged = [{"id": o.id, "category": o.category, "fitness": o.fitness, "flags": o.flags}
-               for o in scene.objects if set(o.flags) & {"low_confidence", "split", "duplicate_merged", "facing_unclear"}]
+               for o in scene.objects if set(o.flags) & {"low_confidence", "split", "duplicate_merged", "facing_unclear",
+                                                               "facing_from_neighbours", "recovered"}]
     lines = ["category      count  low_confidence", "------------  -----  --------------"]
     for category in sorted({o.category for o in scene.objects}):
         low = sum("low_confidence" in o.flags for o in scene.objects if o.category == category)
@@ -66,7 +67,7 @@ def write_stls(scene: Scene, folder: Path) -> Path:
 def fit(ctx: StageContext, params: FitParams) -> dict[str, Path]:
     """Heal, size, fit and de-duplicate instances into an editable scene with shell, vents, monitors."""
     started = time.perf_counter()
-    instances = load_instances(ctx.inputs["instances"])
+    instances = load_instances(ctx.inputs["instances"], recover=params.recover_dropped)
     cloud = open_cloud(ctx.inputs["cloud"])
     if len(cloud) == 0:
         raise InputError("fit: the room cloud is empty", hint="pass the dense stage's levelled cloud as 'cloud'")
