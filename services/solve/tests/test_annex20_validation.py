@@ -11,7 +11,7 @@ from roomflow.solve.annex20 import Annex20Params, MESHES, block_mesh_dict
 from roomflow.solve.annex20_reference import measured_profile_x1
 from roomflow.solve.validate_annex20 import Annex20Summary, validate_annex20
 
-COARSE_RMSE_BOUND = 0.065  # measured here: 0.061 on the coarse mesh (2026-12-14)
+COARSE_RMSE_BOUND = 0.065  # measured here: 0.0608 on the coarse mesh (medium 0.0600, fine 0.0605)
 
 
 def test_inlet_turbulence_from_intensity_and_length_scale():
