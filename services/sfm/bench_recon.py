@@ -1,8 +1,9 @@
 """Benchmark: wall time of ingest, sfm and nerf (stereo) on a synthetic capture, with the accuracy figures.
 
     .venv/bin/python -m roomflow.sfm.bench_recon [--capture DIR] [--preset classroom-mixed] [--view-px 800]
+    .venv/bin/python -m roomflow.sfm.bench_recon --quick      # tiny, 8 frames, 400 px views (a smoke run)
 
-Without --capture it renders the preset first (roomflow synth). Prints one line per stage (seconds)
+Without --capture it renders the preset first (roomflow synth; classroom-mixed takes ~30 min on 2 busy cores). Prints one line per stage (seconds)
 and the quality figures the issue's targets refer to; --json writes them all to a file.
 """
 
@@ -29,7 +30,8 @@ def _run(name: str, inputs: dict, work: Path, **params) -> tuple[dict, float]:
 
 
 def bench_recon(capture: Path | None = None, preset: str = "classroom-mixed", view_px: int = 800,
-                max_features: int = 4096, overlap: int = 3, work: Path | None = None) -> dict:
+                max_features: int = 4096, overlap: int = 3, work: Path | None = None,
+                synth_frames: int | None = None, synth_width: int = 2048) -> dict:
     """Run ingest -> sfm (colmap) -> nerf (stereo) and return timings (s) and figures."""
     work = Path(work or tempfile.mkdtemp(prefix="bench_recon_"))
     timings: dict[str, float] = {}
@@ -38,7 +40,7 @@ def bench_recon(capture: Path | None = None, preset: str = "classroom-mixed", vi
 
         capture = work / "capture"
         start = time.perf_counter()
-        synthesize(SynthParams(preset=preset, video=False), capture)
+        synthesize(SynthParams(preset=preset, video=False, frames=synth_frames, width=synth_width), capture)
         timings["synth"] = time.perf_counter() - start
     frames, timings["ingest"] = _run("ingest", {"capture": capture}, work / "ingest")
     sfm, timings["sfm"] = _run("sfm", {"frames": frames["frames"], "capture": capture}, work / "sfm",
@@ -69,7 +71,7 @@ def bench_recon(capture: Path | None = None, preset: str = "classroom-mixed", vi
     return {"capture": str(capture), "view_px": view_px, "timings_s": timings, "figures": figures}
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(quick: bool = False, argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--capture", type=Path, default=None)
     parser.add_argument("--preset", default="classroom-mixed")
@@ -78,9 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--overlap", type=int, default=3)
     parser.add_argument("--work", type=Path, default=None)
     parser.add_argument("--json", type=Path, default=None)
-    args = parser.parse_args(argv)
+    parser.add_argument("--quick", action="store_true", help="tiny preset, 8 frames, 400 px views")
+    args = parser.parse_args(argv or [])
     logging.basicConfig(level=logging.WARNING)
-    result = bench_recon(args.capture, args.preset, args.view_px, args.max_features, args.overlap, args.work)
+    if quick or args.quick:
+        result = bench_recon(args.capture, "tiny", 400, args.max_features, args.overlap, args.work,
+                             synth_frames=8, synth_width=1024)
+    else:
+        result = bench_recon(args.capture, args.preset, args.view_px, args.max_features, args.overlap, args.work)
     for stage_name, seconds in result["timings_s"].items():
         print(f"{stage_name:8s} {seconds:8.1f} s")
     print(json.dumps(result["figures"], indent=1))
@@ -90,4 +97,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    import sys
+
+    raise SystemExit(main(argv=sys.argv[1:]))
