@@ -1,6 +1,7 @@
 """The fit pipeline: instances + room cloud -> Scene (METHOD.md steps 8-11 and 13, and past them).
 
-Order per furniture category: (tables) drop points on the floor under them -> heal (link
+Order per furniture category: drop points on the floor under them and on the walls (structure in a
+mask), re-split what they joined -> heal (link
 fragments, merge small ones) -> merge tier duplicates -> size classes (drop undersized, split
 oversized) -> drop flat pieces whose top stays near the floor (floor patches in a mask) -> fit (chairs: templates by ICP; tables:
 procedural) -> overlap pass on real IoU. Vents become ceiling patches, people occupants, and the
@@ -56,9 +57,11 @@ class FitParams(BaseModel):
     thin_ratio: dict[str, float] = Field(default={"chair": 0.0, "table": 0.3},
                                          description="per category: footprint short side under this x nominal is "
                                                      "no object (0 for chairs: a lone backrest above a table is one)")
-    strip_floor_m: dict[str, float] = Field(default={"table": 0.05},
+    strip_floor_m: dict[str, float] = Field(default={"table": 0.05, "chair": 0.015},
                                             description="per category: drop points this close above the floor "
-                                                        "(floor seen through a table's mask), m")
+                                                        "(floor seen through a mask), m")
+    strip_wall_m: float = Field(default=0.03, ge=0, description="furniture points this close to a wall are "
+                                                                "structure seen through a mask, dropped, m")
     min_top_ratio: dict[str, float] = Field(default={"chair": 0.4, "table": 0.5},
                                             description="per category: an object's top must reach this x nominal "
                                                         "height above its floor (else a floor patch, dropped)")
@@ -96,12 +99,27 @@ def _floor_for(fragment: Fragment, shell: RoomShell) -> float:
     return float(candidates.max()) if len(candidates) else 0.0
 
 
-def _above_floor(fragment: Fragment, shell: RoomShell, clearance_m: float) -> Fragment:
-    """The fragment without its points within ``clearance_m`` above the floor under them."""
-    keep = fragment.points[:, 2] >= floor_heights(shell, fragment.points[:, :2]) + clearance_m
+def _without_structure(fragment: Fragment, shell: RoomShell, floor_clearance_m: float, wall_clearance_m: float,
+                       voxel_m: float) -> list[Fragment]:
+    """The fragment without points on the floor (within ``floor_clearance_m`` above the floor under them)
+    or walls (within ``wall_clearance_m``); when anything was removed, its remaining 26-connected voxel
+    components (roomflow.instance.components), so chairs joined only through floor or wall bleed part."""
+    points = fragment.points
+    lx, ly, _ = shell.size
+    keep = points[:, 2] >= floor_heights(shell, points[:, :2]) + floor_clearance_m
+    if wall_clearance_m:
+        keep &= ((points[:, 0] > wall_clearance_m) & (points[:, 0] < lx - wall_clearance_m)
+                 & (points[:, 1] > wall_clearance_m) & (points[:, 1] < ly - wall_clearance_m))
     if keep.all():
-        return fragment
-    return Fragment(fragment.points[keep], fragment.colors[keep], list(fragment.instance_ids), list(fragment.flags))
+        return [fragment]
+    if not keep.any():
+        return []
+    from roomflow.instance.components import voxel_components
+
+    points, colors = points[keep], fragment.colors[keep]
+    labels = voxel_components(points, voxel_m)
+    return [Fragment(points[labels == k], colors[labels == k], list(fragment.instance_ids), list(fragment.flags))
+            for k in range(int(labels.max()) + 1)]
 
 
 def _top_above_floor(fragment: Fragment, shell: RoomShell, category: str) -> float:
@@ -117,9 +135,11 @@ def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, par
     spacing = params.bridge_spacing_m or instances.spacing_m or 0.005
     started = time.perf_counter()
     fragments = instances.fragments
-    strip = params.strip_floor_m.get(instances.category)
-    if strip:
-        fragments = [f for f in (_above_floor(f, shell, strip) for f in fragments) if len(f)]
+    strip = params.strip_floor_m.get(instances.category, 0.0)
+    if strip or params.strip_wall_m:
+        voxel = 2.5 * (instances.spacing_m or 0.008)
+        fragments = [part for f in fragments
+                     for part in _without_structure(f, shell, strip, params.strip_wall_m, voxel)]
     healed = heal(fragments, nominal, gap, spacing, params.merge_radius_m)
     healed_at = time.perf_counter()
     merged_pairs = 0
