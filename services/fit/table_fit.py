@@ -1,7 +1,8 @@
 """Table placement (METHOD.md step 10): PCA yaw and size of the top, procedural slab + 4 legs, yaw by ICP.
 
 1. The top: the highest dense horizontal level of the points (5 mm z histogram), the table height
-   is its median z above the floor.
+   is its median z above the floor; only points within ``top_band_m`` of it describe the top (a
+   chair's backrest rising past the top edge is not part of it).
 2. Yaw from PCA of the top points' xy (long axis = object x), then refined by point-to-plane ICP of
    the procedural table about z (Open3D, projected to yaw); fitness < ``tau_fit`` flags low_confidence.
 3. Length and width: robust extents (``edge_quantile`` on each side) of the top points in the
@@ -31,7 +32,7 @@ class TableFitSettings:
     max_iterations: int = 500
     tau_fit: float = 0.3
     edge_quantile: float = 0.002
-    top_band_m: float = 0.04
+    top_band_m: float = 0.015  # half-thickness of the band of top-surface points, m
 
 
 def top_height(points: np.ndarray, floor_z: float) -> float:
@@ -66,7 +67,7 @@ def fit_table(fragment: Fragment, floor_z: float, settings: TableFitSettings = T
     """Procedural table parameters and upright pose for one table's points."""
     points = fragment.points
     top_z = top_height(points, floor_z)
-    top = points[points[:, 2] >= top_z - settings.top_band_m]
+    top = points[np.abs(points[:, 2] - top_z) <= settings.top_band_m]  # the top surface only, not a backrest
     yaw0 = pca_yaw(top[:, :2])
     centre0, length0, width0 = _extents(top[:, :2], yaw0, settings.edge_quantile)
     height = max(top_z - floor_z, 0.05)
