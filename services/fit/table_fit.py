@@ -3,7 +3,8 @@
 1. The top: the highest dense horizontal level of the points (5 mm z histogram), the table height
    is its median z above the floor; only points within ``top_band_m`` of it describe the top (a
    chair's backrest rising past the top edge is not part of it).
-2. Yaw from PCA of the top points' xy (long axis = object x), then refined by point-to-plane ICP of
+2. Yaw from PCA of the top points' xy (long axis = object x; or the minimum-area rectangle's axis
+   when that encloses the top tighter: PCA tilts on unevenly seen tops), then refined by point-to-plane ICP of
    the procedural table about z (Open3D, projected to yaw); fitness < ``tau_fit`` flags low_confidence.
 3. Length and width: robust extents (``edge_quantile`` on each side) of the top points in the
    refined frame; the centre is the middle of those extents.
@@ -18,7 +19,7 @@ import numpy as np
 
 from roomflow.contracts.scene import ProceduralTable
 from roomflow.fit.chair_fit import Placement
-from roomflow.fit.fragments import Fragment
+from roomflow.fit.fragments import Fragment, oriented_footprint
 from roomflow.fit.registration import prepare_target, register_upright, sample_template
 from roomflow.fit.templates import table_mesh
 
@@ -68,8 +69,12 @@ def fit_table(fragment: Fragment, floor_z: float, settings: TableFitSettings = T
     points = fragment.points
     top_z = top_height(points, floor_z)
     top = points[np.abs(points[:, 2] - top_z) <= settings.top_band_m]  # the top surface only, not a backrest
-    yaw0 = pca_yaw(top[:, :2])
-    centre0, length0, width0 = _extents(top[:, :2], yaw0, settings.edge_quantile)
+    # PCA is biased by uneven sampling (part of a top hidden): keep it or the minimum-area rectangle's
+    # axis, whichever encloses the top in the smaller robust rectangle
+    footprint = oriented_footprint(top[:, :2])
+    candidates = [pca_yaw(top[:, :2]), math.degrees(math.atan2(footprint.long_axis[1], footprint.long_axis[0])) % 180]
+    boxes = [(_extents(top[:, :2], yaw, settings.edge_quantile), yaw) for yaw in candidates]
+    (centre0, length0, width0), yaw0 = min(boxes, key=lambda box: box[0][1] * box[0][2])
     height = max(top_z - floor_z, 0.05)
     guess = ProceduralTable(top_length=max(length0, 0.2), top_width=max(width0, 0.2), height=height,
                             leg_inset=0.03 if min(length0, width0) > 0.25 else 0.0)
