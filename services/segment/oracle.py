@@ -91,9 +91,7 @@ class OracleSegmenter:
             if category not in self.manifest.categories:
                 continue
             code = self.manifest.categories.index(category)
-            ids = np.unique(instance[(category_map == code) & (instance > 0)])
-            for object_id in ids:
-                mask = instance == object_id
+            for mask in _truth_masks(instance, category_map == code):
                 if mask.sum() < corruption.min_area_px * scale ** 2 or rng.random() < corruption.miss_rate:
                     continue
                 mask = _move_boundary(mask, rng, corruption.boundary_px * scale)
@@ -104,6 +102,20 @@ class OracleSegmenter:
             for _ in range(rng.poisson(corruption.false_blobs_per_view)):
                 detections.append(Detection(category, _blob(view, rng, corruption), float(rng.uniform(0.1, 0.9))))
         return detections
+
+
+def _truth_masks(instance: np.ndarray, in_category: np.ndarray) -> list[np.ndarray]:
+    """One boolean mask per true instance of a category in a view.
+
+    Objects carry instance ids; ceiling vents are scene patches, not objects, so their pixels have
+    instance 0: each 8-connected region of such pixels is taken as one vent instance.
+    """
+    masks = [instance == object_id for object_id in np.unique(instance[in_category & (instance > 0)])]
+    unlabelled = (in_category & (instance == 0)).astype(np.uint8)
+    if unlabelled.any():
+        count, regions = cv2.connectedComponents(unlabelled, connectivity=8)
+        masks += [regions == region for region in range(1, count)]
+    return masks
 
 
 def _move_boundary(mask: np.ndarray, rng: np.random.Generator, max_px: float) -> np.ndarray:

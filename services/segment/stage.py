@@ -72,7 +72,7 @@ def read_view_image(views_dir: Path, name: str) -> np.ndarray:
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
 
 
-@stage("segment", version="1", params=SegmentParams, resources="gpu",
+@stage("segment", version="2", params=SegmentParams, resources="gpu",
        inputs={"cameras": "camera set JSON", "views": "folder of pinhole view images",
                "capture": "synthetic capture folder (oracle backend)"},
        optional_inputs=("views", "capture"),
