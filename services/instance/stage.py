@@ -27,6 +27,8 @@ from roomflow.instance.components import attach_fragments, median_spacing, relab
 from roomflow.stages import StageContext, stage
 
 DEFAULT_MIN_POINTS = {"chair": 2048, "table": 1024, "vent": 256, "person": 2048}
+#: smallest visible surface of a real instance, m^2 (the density rule's N_min = area / spacing^2)
+DEFAULT_MIN_AREA_M2 = {"chair": 0.08, "table": 0.15, "vent": 0.03, "person": 0.1}
 
 
 class InstanceParams(BaseModel):
@@ -39,6 +41,11 @@ class InstanceParams(BaseModel):
     min_points: dict[str, int] = Field(default_factory=lambda: dict(DEFAULT_MIN_POINTS),
                                        description="N_min per category (points); others use default_min_points")
     default_min_points: int = Field(default=1024, ge=1)
+    min_points_rule: Literal["fixed", "density"] = Field(default="density", description=(
+        "fixed: N_min as given (the paper's values suit 70-98 M point clouds); density: N_min = "
+        "min(N_min, min_area_m2 / spacing^2), so a sparser cloud keeps objects of the same size"))
+    min_area_m2: dict[str, float] = Field(default_factory=lambda: dict(DEFAULT_MIN_AREA_M2),
+                                          description="density rule: smallest visible surface of an instance, m^2")
     min_points_stage: Literal["after-merge", "keep", "before-merge"] = "after-merge"
     delta_gap_m: float = Field(default=0.05, ge=0, description="fragments closer than this to a big component join it, m")
 
@@ -54,6 +61,8 @@ def separate(points: np.ndarray, params: InstanceParams, category: str) -> tuple
         raise InputError(f"instance: cannot size voxels for {category} (all points coincide)",
                          hint="check the lifted cloud")
     n_min = params.min_points.get(category, params.default_min_points)
+    if params.min_points_rule == "density" and category in params.min_area_m2:
+        n_min = max(1, min(n_min, int(params.min_area_m2[category] / spacing ** 2)))
     labels = voxel_components(points, voxel)
     components = int(labels.max()) + 1 if len(labels) else 0
     merged: dict[int, list[int]] = {}
@@ -80,7 +89,7 @@ def separate(points: np.ndarray, params: InstanceParams, category: str) -> tuple
     return labels.astype(np.int32), record
 
 
-@stage("instance", version="1", params=InstanceParams, inputs={"lifted": "lift stage folder of <category>.npz"},
+@stage("instance", version="2", params=InstanceParams, inputs={"lifted": "lift stage folder of <category>.npz"},
        outputs={"instances": "folder: <category>.npz points/colors/labels + instances.json"})
 def instance(ctx: StageContext, params: InstanceParams) -> dict[str, Path]:
     """Separate each category's lifted points into instances by 26-connected voxel components."""
