@@ -129,9 +129,13 @@ def test_killed_worker_job_completes_on_the_other_with_one_output(bus, tmp_path)
     result = asyncio.run(_wait_only(url, job, timeout_s=60))
     assert result.ok, result.error
     assert result.worker.endswith(f":{survivor.pid}")
+    done_key = 'roomflow_jobs_done_total{stage="voxeldown"}'
+    # the worker publishes the result before it settles its counters: give it a moment
+    servers.wait_until(lambda: servers.scrape(survivor.extra["metrics_port"]).get(done_key) == 1, 10.0,
+                       "the survivor's done counter")
     survivor_metrics = servers.scrape(survivor.extra["metrics_port"])
     assert survivor_metrics['roomflow_jobs_redelivered_total{stage="voxeldown"}'] == 1
-    assert survivor_metrics['roomflow_jobs_done_total{stage="voxeldown"}'] == 1
+    assert survivor_metrics[done_key] == 1
 
     output = result.outputs["cloud"]
     objects = sorted(store.list_objects())
