@@ -23,7 +23,7 @@ from roomflow.errors import InputError
 from roomflow.fit.chair_fit import ChairFitSettings, Placement, facing_prior, fit_chair, neighbour_facing
 from roomflow.fit.duplicates import merge_tier_duplicates
 from roomflow.fit.fragments import Fragment
-from roomflow.fit.healing import heal
+from roomflow.fit.healing import fits_one_object, heal
 from roomflow.fit.instances_io import CategoryInstances
 from roomflow.fit.monitors import default_monitors
 from roomflow.fit.overlap import drop_overlaps
@@ -100,10 +100,11 @@ def _floor_for(fragment: Fragment, shell: RoomShell) -> float:
 
 
 def _without_structure(fragment: Fragment, shell: RoomShell, floor_clearance_m: float, wall_clearance_m: float,
-                       voxel_m: float) -> list[Fragment]:
+                       voxel_m: float, nominal: NominalSize) -> list[Fragment]:
     """The fragment without points on the floor (within ``floor_clearance_m`` above the floor under them)
-    or walls (within ``wall_clearance_m``); when anything was removed, its remaining 26-connected voxel
-    components (roomflow.instance.components), so chairs joined only through floor or wall bleed part."""
+    or walls (within ``wall_clearance_m``); a fragment larger than one object is then cut into its
+    26-connected voxel components (roomflow.instance.components), so objects joined only through
+    floor or wall bleed part (one-object fragments stay whole: their thin parts may not touch)."""
     points = fragment.points
     lx, ly, _ = shell.size
     keep = points[:, 2] >= floor_heights(shell, points[:, :2]) + floor_clearance_m
@@ -117,6 +118,9 @@ def _without_structure(fragment: Fragment, shell: RoomShell, floor_clearance_m: 
     from roomflow.instance.components import voxel_components
 
     points, colors = points[keep], fragment.colors[keep]
+    stripped = Fragment(points, colors, list(fragment.instance_ids), list(fragment.flags))
+    if fits_one_object(stripped, nominal, 1.25):
+        return [stripped]
     labels = voxel_components(points, voxel_m)
     return [Fragment(points[labels == k], colors[labels == k], list(fragment.instance_ids), list(fragment.flags))
             for k in range(int(labels.max()) + 1)]
@@ -139,7 +143,7 @@ def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, par
     if strip or params.strip_wall_m:
         voxel = 2.5 * (instances.spacing_m or 0.008)
         fragments = [part for f in fragments
-                     for part in _without_structure(f, shell, strip, params.strip_wall_m, voxel)]
+                     for part in _without_structure(f, shell, strip, params.strip_wall_m, voxel, nominal)]
     healed = heal(fragments, nominal, gap, spacing, params.merge_radius_m)
     healed_at = time.perf_counter()
     merged_pairs = 0
