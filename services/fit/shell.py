@@ -21,6 +21,7 @@ from scipy.ndimage import median_filter
 
 from roomflow.contracts.scene import RoomShell, Tier
 from roomflow.errors import InputError
+from roomflow.geometry.levels import outer_levels
 
 log = logging.getLogger(__name__)
 
@@ -42,24 +43,8 @@ class ShellFit:
 
 
 def outer_planes(values: np.ndarray, fraction: float, bin_m: float = 0.01) -> tuple[float, float]:
-    """(low, high): the outermost dense levels of a coordinate, metres.
-
-    Each half of the robust range (0.5 to 99.5 percentile) is searched on its own, relative to
-    its own densest bin, so a sparsely seen ceiling or wall is not lost beside a dense floor
-    (stereo clouds see the floor far more than the ceiling)."""
-    lowest, highest = np.quantile(values, [0.005, 0.995])
-    middle = 0.5 * (lowest + highest)
-    levels = []
-    for part, outermost in ((values[values <= middle], 0), (values[values > middle], -1)):
-        if len(part) == 0:
-            raise InputError("fit: the room cloud is flat along an axis; cannot find opposite walls / floor and ceiling",
-                             hint="pass the whole levelled dense cloud of the room as input 'cloud'")
-        edges = np.arange(part.min(), part.max() + 2 * bin_m, bin_m)
-        counts, edges = np.histogram(part, bins=edges)
-        index = np.flatnonzero(counts >= fraction * counts.max())[outermost]
-        centre = 0.5 * (edges[index] + edges[index + 1])
-        levels.append(float(np.median(part[np.abs(part - centre) < 0.02])))
-    return levels[0], levels[1]
+    """(low, high): the outermost dense levels of a coordinate, metres (roomflow.geometry.levels)."""
+    return outer_levels(values, fraction, bin_m)
 
 
 def band_floors(points: np.ndarray, axis: int, low: float, high: float, floor_z: float, ceiling_z: float,
