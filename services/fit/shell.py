@@ -34,6 +34,8 @@ class ShellSettings:
     min_rise_m: float = 0.08
     min_step_m: float = 0.3
     max_points: int = 3_000_000
+    upper_band_m: float = 1.9  # walls-only band starts this far above the floor, m
+    min_wall_points: int = 30
 
 
 @dataclass(frozen=True)
@@ -120,6 +122,24 @@ def floor_heights(shell: RoomShell, xy: np.ndarray) -> np.ndarray:
     return heights
 
 
+def widen_to_upper_walls(inner: np.ndarray, x_bounds: tuple[float, float], y_bounds: tuple[float, float],
+                         floor_z: float, ceiling_z: float, settings: ShellSettings) -> tuple[tuple[float, float], ...]:
+    """Walls seen by few points (a stereo cloud barely sees walls it moved towards) are lost beside the
+    dense furniture in a histogram of all heights. Above the furniture (floor + upper_band_m .. ceiling),
+    away from the other axis' walls, only these walls remain: where their outer levels lie further out,
+    with at least ``min_wall_points`` points, they win. Walls only ever move outwards here."""
+    upper = inner[inner[:, 2] > floor_z + settings.upper_band_m]
+    bounds = [x_bounds, y_bounds]
+    for axis in (0, 1):
+        other_low, other_high = bounds[1 - axis]
+        away = upper[(upper[:, 1 - axis] > other_low + 0.15) & (upper[:, 1 - axis] < other_high - 0.15)]
+        if len(away) < settings.min_wall_points:
+            continue
+        low, high = outer_planes(away[:, axis], settings.plane_fraction)
+        bounds[axis] = (min(bounds[axis][0], low), max(bounds[axis][1], high))
+    return bounds[0], bounds[1]
+
+
 def fit_shell(xyz: np.ndarray, settings: ShellSettings = ShellSettings(), seed: int = 0) -> ShellFit:
     """Room shell of a levelled cloud in the room frame (metres)."""
     xyz = np.asarray(xyz, dtype=np.float64)
@@ -134,6 +154,7 @@ def fit_shell(xyz: np.ndarray, settings: ShellSettings = ShellSettings(), seed: 
     inner = xyz[(xyz[:, 2] > floor_z + 0.1) & (xyz[:, 2] < ceiling_z - 0.1)]
     x_bounds = outer_planes(inner[:, 0], settings.plane_fraction)
     y_bounds = outer_planes(inner[:, 1], settings.plane_fraction)
+    x_bounds, y_bounds = widen_to_upper_walls(inner, x_bounds, y_bounds, floor_z, ceiling_z, settings)
     bounds = (x_bounds, y_bounds, (floor_z, ceiling_z))
     inside = xyz[(xyz[:, 0] > x_bounds[0] + 0.03) & (xyz[:, 0] < x_bounds[1] - 0.03)
                  & (xyz[:, 1] > y_bounds[0] + 0.03) & (xyz[:, 1] < y_bounds[1] - 0.03)]

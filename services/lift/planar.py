@@ -34,8 +34,9 @@ class CeilingLift:
 def ceiling_grid(xyz: np.ndarray, cell_m: float) -> tuple[np.ndarray, float]:
     """(M, 3) cell centres over the cloud's x/y extent at the ceiling height, and that height (m)."""
     _, ceiling_z = outer_levels(xyz[:, 2])
-    low = np.quantile(xyz[:, :2], 0.005, axis=0)
-    high = np.quantile(xyz[:, :2], 0.995, axis=0)
+    # generous: a sparse cloud may not reach the corners where exhausts sit; cells outside get no votes
+    low = np.quantile(xyz[:, :2], 0.001, axis=0) - 0.3
+    high = np.quantile(xyz[:, :2], 0.999, axis=0) + 0.3
     xs = np.arange(low[0] + cell_m / 2, high[0], cell_m)
     ys = np.arange(low[1] + cell_m / 2, high[1], cell_m)
     grid_x, grid_y = np.meshgrid(xs, ys, indexing="ij")
