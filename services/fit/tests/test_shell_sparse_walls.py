@@ -13,8 +13,8 @@ def test_sparse_x_walls_beside_dense_furniture() -> None:
     floor = np.c_[rng.uniform(1, 4.8, (60000, 2)) * [1, ly / 4.8], np.zeros(60000)]
     ceiling = np.c_[rng.uniform(0, 1, (20000, 2)) * [lx, ly], np.full(20000, h)]
     y_walls = np.c_[rng.uniform(0, lx, 30000), rng.choice([0.0, ly], 30000), rng.uniform(0, h, 30000)]
-    furniture = np.c_[rng.uniform(1.0, 4.8, (80000, 2)) * [1, ly / 4.8], rng.uniform(0.0, 0.9, 80000)]
-    x_walls = np.c_[rng.choice([0.0, lx], 300), rng.uniform(0.3, ly - 0.3, 300), rng.uniform(0, h, 300)]
-    cloud = np.vstack([floor, ceiling, y_walls, furniture, x_walls]) + rng.normal(0, 0.003, (190300, 3))
+    furniture = np.c_[rng.uniform(1.0, 4.8, (250000, 2)) * [1, ly / 4.8], rng.uniform(0.0, 0.9, 250000)]
+    x_walls = np.c_[rng.choice([0.0, lx], 120), rng.uniform(0.3, ly - 0.3, 120), rng.uniform(0, h, 120)]
+    cloud = np.vstack([floor, ceiling, y_walls, furniture, x_walls]) + rng.normal(0, 0.003, (360120, 3))
     size = fit_shell(cloud).shell.size
     np.testing.assert_allclose(size, (lx, ly, h), rtol=0.01)
