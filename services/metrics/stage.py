@@ -41,7 +41,7 @@ def metrics_stage(ctx: StageContext, params: MetricsParams) -> dict[str, Path]:
     if not result_inputs:
         raise InputError("metrics: no results input given",
                          hint="pass one solve results folder per configuration as results:<configuration>")
-    labels = _monitor_labels(ctx.inputs.get("scene"))
+    labels, scene_order = _scene_details(ctx.inputs.get("scene"))
     runs, plots, loaded = {}, [], {}
     for name, folder in ctx.progress.track(list(result_inputs.items()), desc="configurations"):
         results = load_results(folder, name)
@@ -54,6 +54,8 @@ def metrics_stage(ctx: StageContext, params: MetricsParams) -> dict[str, Path]:
             results, closure_tolerance=params.closure_tolerance, flux_integration=params.flux_integration,
             tail_fraction=params.tail_fraction, labels=labels)
     baseline = params.baseline_configuration if params.baseline_configuration in runs else next(iter(runs))
+    order = [baseline] + [name for name in scene_order if name in runs] + list(runs)
+    runs = {name: runs[name] for name in dict.fromkeys(order)}  # baseline first, then the scene's order
     failures = [f"{name}: {w}" for name, run in runs.items() for w in run.warnings if w.startswith("MASS BALANCE")]
     for failure in failures:
         ctx.log.error(failure)
@@ -78,11 +80,12 @@ def metrics_stage(ctx: StageContext, params: MetricsParams) -> dict[str, Path]:
     return outputs
 
 
-def _monitor_labels(scene_path: Path | None) -> dict[str, str]:
+def _scene_details(scene_path: Path | None) -> tuple[dict[str, str], list[str]]:
+    """Monitor labels and the configuration order of the scene (empty without a scene)."""
     if scene_path is None:
-        return {}
+        return {}, []
     from roomflow.contracts.loading import load_model
     from roomflow.contracts.scene import Scene
 
     scene = load_model(Scene, scene_path)
-    return {m.id: m.label for m in scene.monitors}
+    return {m.id: m.label for m in scene.monitors}, [c.name for c in scene.configurations]

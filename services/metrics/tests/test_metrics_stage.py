@@ -89,7 +89,7 @@ def test_stage_writes_metrics_plots_and_report(tmp_path):
     assert result.ok, result.error
     out = tmp_path / "out"
     report = MetricsReport.model_validate_json(store.materialize(result.outputs["metrics"], out / "m.json").read_text())
-    assert set(report.configurations) == {"empty", "chairs"} and report.baseline_configuration == "empty"
+    assert list(report.configurations) == ["empty", "chairs"] and report.baseline_configuration == "empty"
     assert not report.mass_balance_ok and report.failures and report.failures[0].startswith("chairs")
     row = next(r for r in report.what_if if r.configuration == "chairs" and r.monitor_id == "front")
     assert row.t50_change_vs_baseline == pytest.approx(0.1, abs=1e-4)
