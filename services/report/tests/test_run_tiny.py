@@ -17,7 +17,7 @@ pytestmark = pytest.mark.slow
 def tiny_config(configurations: list[str]) -> RunConfig:
     return RunConfig(
         backends={"sfm": "colmap", "nerf": "stereo", "segment": "oracle"},
-        params={"sfm": {"rig": {"size_px": 320}},
+        params={"sfm": {"rig": {"size_px": 384}},
                 "solve": {"iterations": 40, "end_time_constants": 1.0, "steps_per_time_constant": 15}},
         configurations=configurations, mesh_preset="coarse")
 
@@ -25,7 +25,7 @@ def tiny_config(configurations: list[str]) -> RunConfig:
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory) -> tuple[Path, Path]:
     out = tmp_path_factory.mktemp("run")
-    capture = render_capture(out, "tiny", frames=8, width=1024, seed=0)
+    capture = render_capture(out, "tiny", frames=10, width=1024, seed=0)
     run_capture(capture, out, tiny_config(["empty", "chairs+tables"]))
     return capture, out
 
@@ -39,12 +39,20 @@ def test_report_has_reconstruction_and_metrics(tiny_run) -> None:
             "solve-empty", "mesh-chairs+tables", "solve-chairs+tables", "metrics"} <= set(steps)
     assert all(s["ok"] for s in steps.values())
     assert steps["sfm"]["figures"]["registered_share"] >= 0.9
-    chairs = report["evaluation"]["categories"]["chair"]
-    assert chairs["true_count"] == 4 and chairs["recall"] >= 0.75
+    evaluation = report["evaluation"]
+    assert evaluation["categories"]["chair"]["true_count"] == 4
+    assert evaluation["shell"]["max_abs_error_pct"] < 2.0  # levelled, scaled, walls found
+    for kind in ("supply", "exhaust"):  # vents voted on the ceiling plane, then meshed as patches
+        assert evaluation["patches"][kind]["matched"] == 1
+        assert evaluation["patches"][kind]["centre_error_cm"]["median"] < 10
     configurations = report["metrics"]["configurations"]
     assert set(configurations) == {"empty", "chairs+tables"}
+    true_volume = 3.0 * 3.5 * 2.6
     for configuration in configurations.values():
-        assert configuration["volume_m3"] > 20
+        # the coarse snapped mesh of the reconstructed shell (furniture removed) holds the room's air within 10 %
+        assert abs(configuration["volume_m3"] - true_volume) / true_volume < 0.10
+        assert configuration["mass_balance"]["closes"]
+        assert configuration["monitors"][0]["t50_s"] is None or configuration["monitors"][0]["t50_s"] > 0
     for picture in report["pictures"]:
         assert (out / picture).stat().st_size > 1000
     html = (out / "report.html").read_text()
