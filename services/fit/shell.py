@@ -34,6 +34,7 @@ class ShellSettings:
     min_rise_m: float = 0.08
     min_step_m: float = 0.3
     max_points: int = 3_000_000
+    min_platform_m: float = 1.0  # a lone raised step must be at least this deep to count, m
     upper_band_m: float = 1.9  # walls-only band starts this far above the floor, m
     min_wall_points: int = 30
 
@@ -93,8 +94,38 @@ def find_tiers(points: np.ndarray, bounds, floor_z: float, ceiling_z: float,
                     tiers.append(Tier(axis=name, start=max(0.0, float(start)), end=float(min(end, high - low)),
                                       floor_z=round(height, 4)))
                 run_start = band
+        tiers = stair_run(tiers, high - low, settings)
         if tiers:
             return _refine_edges(points, axis, low, floor_z, tiers)
+    return []
+
+
+def stair_run(tiers: list[Tier], extent: float, settings: ShellSettings) -> list[Tier]:
+    """The steps that form a real stepped floor: contiguous, rising towards one wall and reaching it.
+
+    A row of chair seats or tables whose floor is hidden looks like an isolated raised band with
+    floor on both sides; real tiers climb step by step to a wall. Keep the run of contiguous,
+    monotonic steps that touches a wall if it has >= 2 steps or one step (a platform) at least
+    ``min_platform_m`` deep; otherwise there are no tiers."""
+    gap = 2 * settings.band_m + 1e-6
+
+    def run_towards(ordered: list[Tier], rising: bool, touches) -> list[Tier]:
+        if not ordered or not touches(ordered[-1]):
+            return []
+        run = [ordered[-1]]
+        for tier in reversed(ordered[:-1]):
+            previous = run[-1]
+            contiguous = abs(previous.start - tier.end) <= gap if rising else abs(tier.start - previous.end) <= gap
+            if not contiguous or tier.floor_z > previous.floor_z + settings.step_tolerance_m:
+                break
+            run.append(tier)
+        return run[::-1] if rising else run
+
+    towards_high = run_towards(tiers, True, lambda t: extent - t.end <= gap)
+    towards_low = run_towards(tiers[::-1], False, lambda t: t.start <= gap)
+    best = max((towards_high, towards_low), key=len)
+    if len(best) >= 2 or (len(best) == 1 and best[0].end - best[0].start >= settings.min_platform_m):
+        return sorted(best, key=lambda t: t.start)
     return []
 
 
