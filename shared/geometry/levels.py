@@ -7,28 +7,37 @@ import numpy as np
 from roomflow.errors import InputError
 
 
-def outer_levels(values: np.ndarray, fraction: float = 0.2, bin_m: float = 0.01) -> tuple[float, float]:
+def outer_levels(values: np.ndarray, fraction: float = 0.2, bin_m: float = 0.01,
+                 background_m: float = 0.3) -> tuple[float, float]:
     """(low, high): the outermost dense levels of a coordinate, metres.
 
-    Each half of the robust range (0.5 to 99.5 percentile) is searched on its own: its outermost
-    1 cm bin holding at least ``fraction`` of that half's densest bin, refined to the median of
-    the values within 2 cm. So a sparsely seen ceiling or wall is not lost beside a dense floor
-    (stereo clouds see the floor far more than the ceiling), and stray floaters do not count.
+    A plane (floor, ceiling, wall) is a sharp peak in the 1 cm histogram of its coordinate; floaters
+    and furniture are a broad background. Each bin's peak strength is its count above the running
+    median of the counts within +-``background_m``. Each half of the values (split at their median)
+    is searched on its own: its outermost bin whose strength reaches ``fraction`` of that half's
+    strongest, refined to the median of the values within 2 cm. So a sparsely seen ceiling or wall
+    is not lost beside a dense floor (stereo clouds see the floor far more than the ceiling), and
+    diffuse floaters beyond a wall or above the ceiling do not count.
     """
+    from scipy.ndimage import median_filter
+
     values = np.asarray(values, dtype=np.float64)
+    values = values[np.isfinite(values)]
     if len(values) < 2:
         raise InputError("the cloud has too few points to find its floor, ceiling and walls",
                          hint="pass the whole levelled dense cloud of the room")
-    lowest, highest = np.quantile(values, [0.005, 0.995])
-    middle = 0.5 * (lowest + highest)
+    edges = np.arange(values.min(), values.max() + 2 * bin_m, bin_m)
+    counts, edges = np.histogram(values, bins=edges)
+    window = max(3, int(2 * background_m / bin_m) | 1)
+    strength = counts - median_filter(counts.astype(float), size=window, mode="constant")
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    middle = float(np.median(values))
     levels = []
-    for part, outermost in ((values[values <= middle], 0), (values[values > middle], -1)):
-        if len(part) == 0:
-            raise InputError("the room cloud is flat along an axis; cannot find opposite walls / floor and ceiling",
-                             hint="pass the whole levelled dense cloud of the room")
-        edges = np.arange(part.min(), part.max() + 2 * bin_m, bin_m)
-        counts, edges = np.histogram(part, bins=edges)
-        index = np.flatnonzero(counts >= fraction * counts.max())[outermost]
-        centre = 0.5 * (edges[index] + edges[index + 1])
-        levels.append(float(np.median(part[np.abs(part - centre) < 0.02])))
+    for half, outermost in ((edges[:-1] <= middle, 0), (edges[1:] > middle, -1)):
+        if not half.any() or strength[half].max() <= 0:
+            raise InputError("the room cloud shows no plane on one side of an axis; cannot find opposite walls / "
+                             "floor and ceiling", hint="pass the whole levelled dense cloud of the room")
+        candidates = np.flatnonzero(half & (strength >= fraction * strength[half].max()))
+        centre = centres[candidates[outermost]]
+        levels.append(float(np.median(values[np.abs(values - centre) < 0.02])))
     return levels[0], levels[1]
