@@ -140,6 +140,8 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
     """Extract, match (sequential, rig-verified) and map the views in colmap_dir; the largest model."""
     import pycolmap
 
+    # COLMAP's own INFO/WARNING lines flood the terminal; keep them for --verbose (roomflow DEBUG)
+    pycolmap.logging.minloglevel = 0 if log.isEnabledFor(logging.DEBUG) else 2
     pycolmap.set_random_seed(params.seed)
     database = colmap_dir / "database.db"
     database.unlink(missing_ok=True)
