@@ -76,7 +76,7 @@ def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = No
     if use_cache and (hit := cached_result(store, key)) is not None:
         return hit.model_copy(update={"job_id": job.job_id, "run_id": job.run_id, "cached": True,
                                       "wall_seconds": 0.0, "worker": worker})
-    work_root = Path(work_root or tempfile.gettempdir())
+    work_root = Path(work_root or tempfile.gettempdir()).resolve()  # stages may chdir (OpenFOAM -case)
     work_root.mkdir(parents=True, exist_ok=True)
     work_dir = Path(tempfile.mkdtemp(prefix=f"{spec.name}-", dir=work_root))
     try:

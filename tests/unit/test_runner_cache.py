@@ -88,3 +88,22 @@ def test_unknown_stage_and_missing_input(tmp_path: Path) -> None:
     assert not unknown.ok and "no stage named 'warp-drive'" in unknown.error and unknown.error_kind == "input"
     missing = execute_job(StageJob(job_id="j", run_id="r", stage="voxeldown"), store)
     assert not missing.ok and "missing input(s) ['cloud']" in missing.error
+
+
+class _WhereParams(BaseModel):
+    pass
+
+
+@stage("test-where", version="1", params=_WhereParams, inputs={}, outputs={"where": "x"})
+def _where(ctx: StageContext, params: _WhereParams):
+    """Records whether the stage's paths are absolute (tools run with another cwd need that)."""
+    path = ctx.output_path("where.txt")
+    path.write_text(str(path.is_absolute() and ctx.work_dir.is_absolute()))
+    return {"where": path}
+
+
+def test_stage_paths_are_absolute_for_a_relative_work_root(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    store = FolderStore(tmp_path / "store")
+    result = execute_job(StageJob(job_id="j", run_id="r", stage="test-where"), store, work_root=Path("rel/work"))
+    assert result.ok and store.get_bytes(result.outputs["where"]) == b"True"
