@@ -19,6 +19,9 @@ def register(commands) -> None:
     parser.add_argument("--configuration", action="append", dest="configurations", metavar="NAME",
                         help="scene configuration to simulate (repeatable; default: empty and chairs+tables)")
     parser.set_defaults(func=cmd_run)
+    from roomflow.report.whatif import register_whatif
+
+    register_whatif(commands)
 
 
 def cmd_run(args: argparse.Namespace) -> int:

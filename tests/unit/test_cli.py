@@ -36,7 +36,15 @@ def test_stage_command_runs_and_bad_param_is_one_line(tmp_path: Path) -> None:
 def test_help_for_every_command() -> None:
     top = run("--help")
     assert top.returncode == 0
-    commands = ["stages", "stage", "pipeline", "worker", "schemas", "demo"]
+    commands = ["stages", "stage", "pipeline", "worker", "schemas", "demo", "run", "whatif"]
     for command in commands:
         assert command in top.stdout
         assert run(command, "--help").returncode == 0
+
+
+def test_whatif_rejects_an_unknown_configuration_before_meshing(tmp_path: Path) -> None:
+    scene = {"shell": {"size": [3.0, 3.0, 2.6]}, "configurations": [{"name": "empty"}]}
+    (tmp_path / "scene.json").write_text(json.dumps(scene))
+    bad = run("whatif", "--scene", str(tmp_path / "scene.json"), "--out", str(tmp_path / "o"), "--configuration", "nope")
+    assert bad.returncode == 2 and "no configuration 'nope' (known: empty)" in bad.stderr
+    assert not (tmp_path / "o").exists()
