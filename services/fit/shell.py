@@ -45,11 +45,6 @@ class ShellFit:
     bounds: tuple[tuple[float, float], tuple[float, float], tuple[float, float]]  # (min, max) per axis, m
 
 
-def outer_planes(values: np.ndarray, fraction: float, bin_m: float = 0.01) -> tuple[float, float]:
-    """(low, high): the outermost dense levels of a coordinate, metres (roomflow.geometry.levels)."""
-    return outer_levels(values, fraction, bin_m)
-
-
 def band_floors(points: np.ndarray, axis: int, low: float, high: float, floor_z: float, ceiling_z: float,
                 settings: ShellSettings) -> tuple[np.ndarray, np.ndarray]:
     """(band start coordinates, floor z per band, NaN where a band has no clear floor)."""
@@ -166,7 +161,7 @@ def widen_to_upper_walls(inner: np.ndarray, x_bounds: tuple[float, float], y_bou
         away = upper[(upper[:, 1 - axis] > other_low + 0.15) & (upper[:, 1 - axis] < other_high - 0.15)]
         if len(away) < settings.min_wall_points:
             continue
-        low, high = outer_planes(away[:, axis], settings.plane_fraction)
+        low, high = outer_levels(away[:, axis], settings.plane_fraction)
         bounds[axis] = (min(bounds[axis][0], low), max(bounds[axis][1], high))
     return bounds[0], bounds[1]
 
@@ -181,10 +176,10 @@ def fit_shell(xyz: np.ndarray, settings: ShellSettings = ShellSettings(), seed: 
     xyz = xyz[finite]
     if len(xyz) > settings.max_points:
         xyz = xyz[np.random.default_rng(seed).choice(len(xyz), settings.max_points, replace=False)]
-    floor_z, ceiling_z = outer_planes(xyz[:, 2], settings.plane_fraction)
+    floor_z, ceiling_z = outer_levels(xyz[:, 2], settings.plane_fraction)
     inner = xyz[(xyz[:, 2] > floor_z + 0.1) & (xyz[:, 2] < ceiling_z - 0.1)]
-    x_bounds = outer_planes(inner[:, 0], settings.plane_fraction)
-    y_bounds = outer_planes(inner[:, 1], settings.plane_fraction)
+    x_bounds = outer_levels(inner[:, 0], settings.plane_fraction)
+    y_bounds = outer_levels(inner[:, 1], settings.plane_fraction)
     x_bounds, y_bounds = widen_to_upper_walls(inner, x_bounds, y_bounds, floor_z, ceiling_z, settings)
     bounds = (x_bounds, y_bounds, (floor_z, ceiling_z))
     inside = xyz[(xyz[:, 0] > x_bounds[0] + 0.03) & (xyz[:, 0] < x_bounds[1] - 0.03)

@@ -33,14 +33,27 @@ def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
         steps.append(Step(id="evaluate", stage="evaluate", inputs={"truth": "@truth", "pred": "fit.scene"},
                           params=p("evaluate")))
     if "mesh" in wanted:
-        for name in config.configurations:
-            steps.append(Step(id=config_step_id("mesh", name), stage="mesh", inputs={"scene": "fit.scene"},
-                              params={**p("mesh"), "configuration": name, "preset": config.mesh_preset}))
-            if "solve" in wanted:
-                steps.append(Step(id=config_step_id("solve", name), stage="solve",
-                                  inputs={"case": f"{config_step_id('mesh', name)}.case"}, params=p("solve")))
-        if "metrics" in wanted and "solve" in wanted:
-            inputs = {f"results:{name}": f"{config_step_id('solve', name)}.results" for name in config.configurations}
-            steps.append(Step(id="metrics", stage="metrics", inputs={**inputs, "scene": "fit.scene"},
-                              params=p("metrics")))
+        last_cfd = "metrics" if "metrics" in wanted else ("solve" if "solve" in wanted else "mesh")
+        steps += cfd_steps("fit.scene", config.configurations, {**p("mesh"), "preset": config.mesh_preset},
+                           p("solve"), p("metrics"), until=last_cfd)
     return PipelineSpec(steps=steps)
+
+
+def cfd_steps(scene_source: str, configurations: list[str], mesh_params: dict, solve_params: dict,
+              metrics_params: dict | None = None, until: str = "metrics") -> list[Step]:
+    """mesh-<name> and solve-<name> per configuration, then one metrics step comparing them all;
+    ``scene_source`` is where the scene comes from ('fit.scene' or '@scene'); ``until`` is mesh,
+    solve or metrics."""
+    steps = []
+    for name in configurations:
+        mesh_id = config_step_id("mesh", name)
+        steps.append(Step(id=mesh_id, stage="mesh", inputs={"scene": scene_source},
+                          params={**mesh_params, "configuration": name}))
+        if until != "mesh":
+            steps.append(Step(id=config_step_id("solve", name), stage="solve", inputs={"case": f"{mesh_id}.case"},
+                              params=dict(solve_params)))
+    if until == "metrics":
+        inputs = {f"results:{name}": f"{config_step_id('solve', name)}.results" for name in configurations}
+        steps.append(Step(id="metrics", stage="metrics", inputs={**inputs, "scene": scene_source},
+                          params=dict(metrics_params or {})))
+    return steps

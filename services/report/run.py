@@ -18,13 +18,13 @@ from pydantic import BaseModel, Field
 
 from roomflow.contracts.artifact import ArtifactRef
 from roomflow.errors import InputError, RoomflowError
+from roomflow.ingest.sources import VIDEO_SUFFIXES
 from roomflow.report.config import RunConfig
 from roomflow.report.pipeline import build_pipeline
 from roomflow.runner import LocalExecutor, RunManifest, StageFailed, Step, run_pipeline
 from roomflow.store.folder import FolderStore
 
 log = logging.getLogger("roomflow.report")
-VIDEO_SUFFIXES = {".mp4", ".mov", ".mkv", ".avi", ".insv"}
 
 
 class StageSummary(BaseModel):

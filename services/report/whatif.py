@@ -26,7 +26,8 @@ def register_whatif(commands) -> None:
 def cmd_whatif(args: argparse.Namespace) -> int:
     from roomflow.contracts.loading import load_model
     from roomflow.contracts.scene import Scene
-    from roomflow.runner import PipelineSpec, Step, run_pipeline
+    from roomflow.report.pipeline import cfd_steps
+    from roomflow.runner import PipelineSpec, run_pipeline
     from roomflow.store.folder import FolderStore
 
     scene = load_model(Scene, args.scene)
@@ -35,14 +36,7 @@ def cmd_whatif(args: argparse.Namespace) -> int:
         scene.configuration(name)  # a clear error for an unknown name, before any meshing
     out = Path(args.out)
     store = FolderStore(out / "store")
-    steps = []
-    for name in names:
-        steps.append(Step(id=f"mesh-{name}", stage="mesh", inputs={"scene": "@scene"},
-                          params={"configuration": name, "preset": args.preset}))
-        steps.append(Step(id=f"solve-{name}", stage="solve", inputs={"case": f"mesh-{name}.case"},
-                          params={"iterations": args.iterations}))
-    steps.append(Step(id="metrics", stage="metrics", inputs={
-        **{f"results:{name}": f"solve-{name}.results" for name in names}, "scene": "@scene"}))
+    steps = cfd_steps("@scene", names, {"preset": args.preset}, {"iterations": args.iterations})
     manifest = run_pipeline(PipelineSpec(steps=steps), store, given={"scene": store.put_file(Path(args.scene))},
                             manifest_path=out / "manifest.json",
                             on_step=lambda step, result: print(
