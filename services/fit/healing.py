@@ -8,6 +8,9 @@
 2. Fragments still too small to be an object are merged into the nearest object-sized group within
    ``merge_radius_m`` when the result still has a plausible size. This is the fix for the reference
    trap where size filtering ran first and deleted 18 of 20 cut-off legs.
+3. Small fragments left over (no object-sized host in reach: a seat and a backrest whose posts were
+   not seen) join each other, closest pairs first, within ``merge_radius_m`` while the group still
+   fits one object.
 """
 
 from __future__ import annotations
@@ -166,10 +169,46 @@ def merge_small_fragments(fragments: list[Fragment], nominal: NominalSize, merge
     return result + left
 
 
+def pair_small_fragments(fragments: list[Fragment], nominal: NominalSize, merge_radius_m: float,
+                         max_size_ratio: float = 1.25) -> list[Fragment]:
+    """Step 3: fragments that are not object-sized join each other, closest pairs first (single
+    linkage within ``merge_radius_m``), while each group's union still fits one object."""
+    small = [i for i, f in enumerate(fragments) if not is_object_sized(f, nominal)]
+    if len(small) < 2:
+        return list(fragments)
+    candidates = [fragments[i] for i in small]
+    trees = _Trees(candidates)
+    pairs = []
+    for i, j in _boxes_within(candidates, merge_radius_m):
+        big, other = (i, j) if len(candidates[i]) >= len(candidates[j]) else (j, i)
+        found = closest_pair(candidates[big], trees[big], candidates[other], merge_radius_m)
+        if found is not None:
+            pairs.append((found[0], i, j))
+    groups: dict[int, list[int]] = {i: [i] for i in range(len(candidates))}
+    owner = list(range(len(candidates)))
+    for _, i, j in sorted(pairs):
+        a, b = owner[i], owner[j]
+        if a == b:
+            continue
+        union = merge([candidates[k] for k in groups[a] + groups[b]])
+        if not fits_one_object(union, nominal, max_size_ratio):
+            continue
+        groups[a] += groups.pop(b)
+        for k in groups[a]:
+            owner[k] = a
+    paired = [merge([candidates[k] for k in members], flag="healed") if len(members) > 1 else candidates[members[0]]
+              for members in groups.values()]
+    small_set = set(small)
+    return [f for i, f in enumerate(fragments) if i not in small_set] + paired
+
+
 def heal(fragments: list[Fragment], nominal: NominalSize, delta_gap_m: float, bridge_spacing_m: float,
          merge_radius_m: float) -> list[Fragment]:
-    """Link close fragments with bridges, then merge leftover small fragments into their nearest object."""
+    """Link close fragments with bridges, merge leftover small fragments into their nearest object,
+    then pair the small ones still left with each other."""
     linked = link_fragments(fragments, nominal, delta_gap_m, bridge_spacing_m)
     merged = merge_small_fragments(linked, nominal, merge_radius_m)
-    log.debug("healing: %d fragments -> %d linked -> %d merged", len(fragments), len(linked), len(merged))
-    return merged
+    paired = pair_small_fragments(merged, nominal, merge_radius_m)
+    log.debug("healing: %d fragments -> %d linked -> %d merged -> %d paired", len(fragments), len(linked),
+              len(merged), len(paired))
+    return paired

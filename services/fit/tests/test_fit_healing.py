@@ -57,3 +57,21 @@ def test_bridge_points_interpolate_position_and_colour():
     assert 0 < points[:, 0].min() and points[:, 0].max() < 0.1
     np.testing.assert_array_equal(colours[:, 2], 0)
     assert np.all(np.diff(colours[:, 0].astype(int)) > 0)
+
+
+def _slab(low: tuple[float, float, float], high: tuple[float, float, float], count: int, seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(low, high, size=(count, 3))
+
+
+def test_seat_and_backrest_without_posts_pair_up_per_chair():
+    """Two chairs side by side, each seen as a seat slab and a backrest slab 8 cm above it (posts not
+    seen): no part is object-sized, so only the pairing step can join them, and never across chairs."""
+    fragments = []
+    for k, x0 in enumerate((0.0, 0.54)):  # seat edges 9 cm apart
+        seat = _slab((x0, 0.0, 0.42), (x0 + 0.45, 0.42, 0.47), 900, seed=2 * k)
+        back = _slab((x0, 0.36, 0.55), (x0 + 0.45, 0.42, 0.88), 900, seed=2 * k + 1)
+        fragments += [Fragment(seat, np.zeros((900, 3), np.uint8), [2 * k]),
+                      Fragment(back, np.zeros((900, 3), np.uint8), [2 * k + 1])]
+    healed = heal(fragments, NOMINAL, delta_gap_m=0.023, bridge_spacing_m=0.005, merge_radius_m=0.1)
+    assert sorted(sorted(f.instance_ids) for f in healed) == [[0, 1], [2, 3]]
+    assert all("healed" in f.flags for f in healed)

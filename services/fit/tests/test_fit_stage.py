@@ -60,7 +60,8 @@ def test_small_tiered_room_counts_each_split_chair_once(tmp_path):
                   patches=[VentPatch(id="s", kind="supply", centre=(2.0, 2.0), size=(0.6, 0.6))])
     outputs, scene = _run(tmp_path, truth, Corruption(split_seat_back_fraction=0.5))
     steps = json.loads(outputs["summary"].read_text())["steps"]["chair"]
-    assert steps["instances_in"] > 6 and steps["duplicates_merged"] >= 1  # the input really had split chairs
+    assert steps["instances_in"] > 6  # the input really had split chairs (6 chairs)
+    assert steps["after_healing"] - steps["duplicates_merged"] < steps["instances_in"]  # healing or tiers joined
     report = evaluate_scenes(truth, scene)
     assert scene.shell.kind == "tiered" and len(scene.shell.tiers) == 2
     assert report.categories["chair"].count_error == 0
