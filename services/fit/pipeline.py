@@ -1,11 +1,11 @@
 """The fit pipeline: instances + room cloud -> Scene (METHOD.md steps 8-11 and 13, and past them).
 
 Order per furniture category: drop points on the floor under them and on the walls (structure in a
-mask), re-split what they joined -> heal (link
-fragments, merge small ones) -> merge tier duplicates -> size classes (drop undersized, split
-oversized) -> drop flat pieces whose top stays near the floor (floor patches in a mask) -> fit (chairs: templates by ICP; tables:
-procedural) -> overlap pass on real IoU. Vents become ceiling patches, people occupants, and the
-shell and monitor points come from the room cloud. Every step's counts and time go to the summary.
+mask), re-split what they joined -> heal (link fragments, merge small ones, pair small ones) -> merge
+tier duplicates -> size classes (drop undersized, split oversized) -> drop flat pieces whose top stays
+near the floor (floor patches in a mask) -> fit (tables first, procedural; then chairs, templates by
+ICP, dropping chair fragments that lie on a fitted table) -> overlap pass on real IoU. Vents become
+ceiling patches, people occupants, and the shell and monitor points come from the room cloud. Every step's counts and time go to the summary.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pydantic import BaseModel, Field
 from roomflow.contracts.scene import (MonitorPoint, Occupant, Pose, Provenance, RoomShell, Scene, SceneObject)
 from roomflow.errors import InputError
 from roomflow.fit.chair_fit import ChairFitSettings, Placement, facing_prior, fit_chair, neighbour_facing
+from roomflow.fit.cross_category import share_on_tables, table_surface_tree
 from roomflow.fit.duplicates import merge_tier_duplicates
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.healing import fits_one_object, heal
@@ -73,6 +74,10 @@ class FitParams(BaseModel):
                                          description="ICP correspondence / inlier distance, m (default 3 x voxel)")
     tau_fit_chair: float = Field(default=0.05, ge=0, le=1, description="chairs below this fitness: low_confidence")
     tau_fit_table: float = Field(default=0.3, ge=0, le=1, description="tables below this fitness: low_confidence")
+    on_table_distance_m: float = Field(default=0.03, gt=0, description="a chair point this close to a fitted "
+                                                                       "table's surface lies on the table, m")
+    on_table_share: float = Field(default=0.5, gt=0, le=1, description="chair fragments with this share of "
+                                                                       "points on a table are the table: dropped")
     iou_threshold: float = Field(default=0.3, gt=0, le=1, description="overlap pass: real 3-D IoU")
     exhaust_aspect_ratio: float = Field(default=1.5, gt=1,
                                         description="vent long/short side >= this: exhaust, else supply")
@@ -194,25 +199,33 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
         work = [("table", f) for f in _prepare(instances["table"], table_nominal, params.delta_gap_table_m,
                                                params, shell, report, duplicates=False)] + work
     started = time.perf_counter()
-    floors = [_floor_for(fragment, shell) for _, fragment in work]
-    priors = [facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band, chair_settings.prior_min_offset)
-              if c == "chair" else None for (c, f), z in zip(work, floors)]
-    clear = [(f.footprint.centre, prior) for (c, f), prior in zip(work, priors) if c == "chair" and prior is not None]
-    items = progress.track(list(zip(work, floors, priors)), desc="fitting") if progress is not None \
-        else list(zip(work, floors, priors))
-    chair_time = 0.0
-    for (category, fragment), floor_z, prior in items:
-        t0 = time.perf_counter()
-        if category == "chair":
-            fallback = neighbour_facing(fragment.footprint.centre, clear) if prior is None else None
-            placements.append(fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings,
-                                        fallback))
-            chair_time += time.perf_counter() - t0
+    tables = [fragment for category, fragment in work if category == "table"]
+    table_items = progress.track(tables, desc="fitting tables") if progress is not None else tables
+    placements += [fit_table(fragment, _floor_for(fragment, shell), table_settings) for fragment in table_items]
+    surfaces = table_surface_tree([p for p in placements if p.category == "table"])
+    chairs, on_tables = [], 0
+    for category, fragment in work:
+        if category != "chair":
+            continue
+        if share_on_tables(fragment.points, surfaces, params.on_table_distance_m) >= params.on_table_share:
+            on_tables += 1  # a table leg or top seen through a chair mask
         else:
-            placements.append(fit_table(fragment, floor_z, table_settings))
+            chairs.append(fragment)
+    report.steps["chair_on_table_dropped"] = on_tables
+    floors = [_floor_for(fragment, shell) for fragment in chairs]
+    priors = [facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band, chair_settings.prior_min_offset)
+              for f, z in zip(chairs, floors)]
+    clear = [(f.footprint.centre, prior) for f, prior in zip(chairs, priors) if prior is not None]
+    items = list(zip(chairs, floors, priors))
+    items = progress.track(items, desc="fitting chairs") if progress is not None else items
+    chair_started = time.perf_counter()
+    for fragment, floor_z, prior in items:
+        fallback = neighbour_facing(fragment.footprint.centre, clear) if prior is None else None
+        placements.append(fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings,
+                                    fallback))
+    chair_time = time.perf_counter() - chair_started
     report.timings_s["fitting"] = time.perf_counter() - started
-    n_chairs = sum(c == "chair" for c, _ in work)
-    report.timings_s["per_chair"] = chair_time / n_chairs if n_chairs else 0.0
+    report.timings_s["per_chair"] = chair_time / len(chairs) if chairs else 0.0
     unconfirmed = [p for p in placements if "recovered" in p.flags and "low_confidence" in p.flags]
     placements = [p for p in placements if not ("recovered" in p.flags and "low_confidence" in p.flags)]
     report.steps["recovered_unconfirmed_dropped"] = len(unconfirmed)

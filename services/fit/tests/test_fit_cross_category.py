@@ -1,0 +1,58 @@
+"""Chair fragments that are a fitted table seen through a chair mask are dropped; tucked chairs stay."""
+
+import numpy as np
+
+from roomflow import assets
+from roomflow.contracts.scene import Pose, ProceduralTable, RoomShell, SceneObject
+from roomflow.fit.chair_fit import Placement
+from roomflow.fit.cross_category import share_on_tables, table_surface_tree
+from roomflow.fit.fragments import Fragment
+from roomflow.fit.instances_io import CategoryInstances
+from roomflow.fit.pipeline import FitParams, fit_scene
+
+TABLE = ProceduralTable(top_length=1.2, top_width=0.6, height=0.75, leg_inset=0.03)
+
+
+def _table_placement(flags=()) -> Placement:
+    return Placement("table", (2.0, 2.0, 0.0), 0.0, (1.2, 0.6, 0.75), 0.9, procedural=TABLE, flags=list(flags))
+
+
+def _surface(obj: SceneObject, seed: int, spacing: float = 0.01) -> np.ndarray:
+    return assets.sample_surface_points(assets.object_mesh(obj), spacing, np.random.default_rng(seed))[0]
+
+
+def _table_object() -> SceneObject:
+    return SceneObject(id="t", category="table", procedural=TABLE, pose=Pose(position=(2.0, 2.0, 0.0)),
+                       size=(1.2, 0.6, 0.75))
+
+
+def _tucked_chair() -> SceneObject:  # seat half under the table's long edge, facing the table (-y)
+    return SceneObject(id="c", category="chair", template_id="chair-four-leg",
+                       pose=Pose(position=(2.0, 2.4, 0.0), yaw_deg=-90.0), size=(0.45, 0.45, 0.85))
+
+
+def test_table_points_lie_on_the_table_and_a_tucked_chair_does_not():
+    tree = table_surface_tree([_table_placement()])
+    table_points = _surface(_table_object(), 1)
+    leg = table_points[(table_points[:, 2] < 0.6) & (table_points[:, 0] < 1.5) & (table_points[:, 1] < 1.8)]
+    assert len(leg) > 50 and share_on_tables(leg, tree, 0.03) > 0.95
+    assert share_on_tables(table_points, tree, 0.03) > 0.95
+    assert share_on_tables(_surface(_tucked_chair(), 2), tree, 0.03) < 0.2
+    assert table_surface_tree([_table_placement(["low_confidence"])]) is None  # unsure tables judge nothing
+
+
+def test_fit_scene_drops_a_table_leg_labelled_chair_but_keeps_the_tucked_chair():
+    table_points = _surface(_table_object(), 3)
+    corner = np.hypot(table_points[:, 0] - 1.43, table_points[:, 1] - 1.73) < 0.3
+    leg = table_points[corner]  # a leg and the corner of the top, seen through a chair mask
+    chair_points = _surface(_tucked_chair(), 4)
+    chair_points = chair_points[chair_points[:, 1] > 2.3]  # the part not under the top
+    grey = lambda n: np.full((n, 3), 128, np.uint8)  # noqa: E731
+    instances = {
+        "table": CategoryInstances("table", [Fragment(table_points, grey(len(table_points)), [0])], 0.01),
+        "chair": CategoryInstances("chair", [Fragment(chair_points, grey(len(chair_points)), [0]),
+                                             Fragment(leg, grey(len(leg)), [1])], 0.01)}
+    scene, report = fit_scene(instances, RoomShell(size=(4.0, 4.0, 2.8)), FitParams())
+    chairs = [o for o in scene.objects if o.category == "chair"]
+    assert report.steps["chair_on_table_dropped"] == 1
+    assert len(chairs) == 1 and np.hypot(chairs[0].pose.position[0] - 2.0, chairs[0].pose.position[1] - 2.4) < 0.08
