@@ -97,11 +97,12 @@ class FitReport:
 
 
 def _floor_for(fragment: Fragment, shell: RoomShell) -> float:
-    """Floor level (m) an object stands on: the shell level nearest below its lowest points."""
-    levels = np.array([0.0] + [t.floor_z for t in shell.tiers])
+    """Floor level (m) an object stands on: of the floor levels under its points (a tier only where it
+    spans them), the highest one below its lowest points (+5 cm)."""
+    levels = np.unique(floor_heights(shell, fragment.points[:, :2]))
     low = float(np.quantile(fragment.points[:, 2], 0.01))
     candidates = levels[levels <= low + 0.05]
-    return float(candidates.max()) if len(candidates) else 0.0
+    return float(candidates.max()) if len(candidates) else float(levels.min())
 
 
 def _without_structure(fragment: Fragment, shell: RoomShell, floor_clearance_m: float, wall_clearance_m: float,

@@ -1,4 +1,5 @@
-"""Chair fragments that are a fitted table seen through a chair mask are dropped; tucked chairs stay."""
+"""Objects across categories and levels: chair fragments that are a fitted table are dropped (tucked
+chairs stay); every object stands on the floor level under it."""
 
 import numpy as np
 
@@ -56,3 +57,19 @@ def test_fit_scene_drops_a_table_leg_labelled_chair_but_keeps_the_tucked_chair()
     chairs = [o for o in scene.objects if o.category == "chair"]
     assert report.steps["chair_on_table_dropped"] == 1
     assert len(chairs) == 1 and np.hypot(chairs[0].pose.position[0] - 2.0, chairs[0].pose.position[1] - 2.4) < 0.08
+
+
+def test_objects_stand_on_the_floor_under_them_not_on_a_tier_elsewhere():
+    """A table in front of the tiers whose leg ends are hidden (lowest points 0.3 m up) stands on the
+    floor under it (z 0), not on the first tier (0.25 m) that starts 1 m behind it."""
+    from roomflow.contracts.scene import Tier
+
+    shell = RoomShell(kind="tiered", size=(4.0, 6.0, 3.0),
+                      tiers=[Tier(axis="y", start=3.0, end=4.0, floor_z=0.25), Tier(axis="y", start=4.0, end=6.0,
+                                                                                    floor_z=0.5)])
+    points = _surface(_table_object(), 5)
+    points = points[points[:, 2] > 0.3]
+    fragment = Fragment(points, np.full((len(points), 3), 128, np.uint8), [0])
+    scene, _ = fit_scene({"table": CategoryInstances("table", [fragment], 0.01)}, shell, FitParams())
+    (table,) = scene.objects
+    assert table.pose.position[2] == 0.0 and abs(table.procedural.height - 0.75) < 0.02
