@@ -1,49 +1,63 @@
-"""Fit on REAL upstream stage outputs of a synth capture: oracle dense cloud (truth depth + floaters +
-noise) -> oracle segment -> lift -> instance -> fit, scored by roomflow.evaluate against the truth.
+"""Fit on REAL upstream stage outputs of a synth capture, scored by roomflow.evaluate against the truth:
+`roomflow run` with services/fit/accuracy_chain.yaml (oracle poses, oracle dense cloud with noise and
+floaters, oracle masks with default corruption -> lift -> instance -> fit), or any other run config.
 
-    .venv/bin/python -m roomflow.fit.measure_upstream [preset] [frames] [workdir]
+    .venv/bin/python -m roomflow.fit.measure_upstream PRESET [--frames N] [--width PX] [--work DIR]
+                                                      [--config RUN_CONFIG]
 
-Uses roomflow.lift.evaluate_capture for the segment/lift/instance chain (its default corruption:
-5% floaters, 3 mm noise). Slow (renders the capture): a measurement, not a test.
+Renders the capture once (kept in WORK/capture-PRESET-N-PX) and re-runs only stages whose code or
+inputs changed (the stage cache). A measurement, not a test: minutes per preset on 2 cores.
 """
 
 from __future__ import annotations
 
+import argparse
 import logging
-import sys
-import time
 from pathlib import Path
 
 from roomflow.contracts.scene import Scene
 
+ACCURACY_CHAIN = Path(__file__).with_name("accuracy_chain.yaml")
 
-def measure(preset: str = "tiny", frames: int = 12, work: Path = Path("/tmp/fit-upstream")) -> str:
+
+def measure(preset: str, frames: int, width: int, work: Path, config_path: Path = ACCURACY_CHAIN) -> str:
+    """Render (once), run the chain up to fit, and return the evaluation table with fit's timings."""
     from roomflow.evaluate.scoring import evaluate_scenes
-    from roomflow.lift.boxscene import stage_context
-    from roomflow.lift.evaluate_capture import evaluate
+    from roomflow.report.config import load_run_config
+    from roomflow.report.run import run_capture
     from roomflow.synth.generate import SynthParams, synthesize
 
-    from roomflow.fit.pipeline import FitParams
-    from roomflow.fit.stage import fit
-
-    capture = work / "capture"
+    capture = work / f"capture-{preset}-{frames}-{width}"
     if not (capture / "capture.json").exists():
-        synthesize(SynthParams(preset=preset, frames=frames, width=512, video=False), capture)
-    lift_report = evaluate(capture, work / "chain", size_px=160, stride=2, categories=("chair", "table", "vent"))
-    instances = work / "chain" / "instance" / "outputs" / "instances"
-    cloud = work / "chain" / "cloud.npy"  # the oracle dense cloud the chain lifted from (whole room)
-    started = time.perf_counter()
-    outputs = fit(stage_context("fit", {"instances": instances, "cloud": cloud}, work / "fit"), FitParams())
-    elapsed = time.perf_counter() - started
+        synthesize(SynthParams(preset=preset, frames=frames, width=width, video=False), capture)
+    out = work / f"run-{preset}-{frames}-{width}-{config_path.stem}"
+    _, run = run_capture(capture, out, load_run_config(config_path))
     truth = Scene.model_validate_json((capture / "truth" / "scene.json").read_text())
-    pred = Scene.model_validate_json(outputs["scene"].read_text())
+    pred = Scene.model_validate_json((out / "scene.json").read_text())
     report = evaluate_scenes(truth, pred)
-    return (f"upstream {preset} ({frames} frames): lift/instance {lift_report['categories']}\n"
-            f"fit {elapsed:.1f} s\n{report.table()}")
+    chair = report.categories.get("chair")
+    within = (sum(m.yaw_error_deg <= 10 for m in chair.matches) / len(chair.matches) * 100
+              if chair and chair.matches else float("nan"))
+    fit = next((s for s in run.stages if s.stage == "fit"), None)
+    fit_time = "cached" if fit is None or fit.cached else f"{fit.wall_seconds:.1f} s"
+    return (f"{preset} ({frames} frames, {width} px, {config_path.name}): fit stage {fit_time}\n"
+            f"{report.table()}\nchairs within 10 deg of true yaw: {within:.1f} %; "
+            f"missed {chair.missed if chair else []}, spurious {chair.spurious if chair else []}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m roomflow.fit.measure_upstream", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("preset", nargs="+")
+    parser.add_argument("--frames", type=int, default=24)
+    parser.add_argument("--width", type=int, default=1536)
+    parser.add_argument("--work", type=Path, default=Path("/tmp/roomflow-fit-upstream"))
+    parser.add_argument("--config", type=Path, default=ACCURACY_CHAIN)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    for preset in args.preset:
+        print(measure(preset, args.frames, args.width, args.work, args.config), flush=True)
 
 
 if __name__ == "__main__":
-    logging.basicConfig(level=logging.WARNING)
-    args = sys.argv[1:]
-    print(measure(args[0] if args else "tiny", int(args[1]) if len(args) > 1 else 12,
-                  Path(args[2]) if len(args) > 2 else Path("/tmp/fit-upstream")))
+    main()

@@ -52,6 +52,9 @@ class FitParams(BaseModel):
     bridge_spacing_m: float | None = Field(default=None, gt=0,
                                            description="bridge point spacing r, m (default: the instances' spacing)")
     merge_radius_m: float = Field(default=0.10, ge=0, description="small fragments join an object this close, m")
+    merge_radius_table_m: float = Field(default=0.25, ge=0, description=(
+        "the same for tables, m: a sparse top (stereo on a plain surface) comes as strips up to ~20 cm "
+        "apart; a neighbouring table never joins (the union must still fit one table)"))
     undersized_ratio: float = Field(default=0.5, gt=0, lt=1, description="below this x nominal: false positive")
     oversize_ratio: float = Field(default=1.5, gt=1, description=">= this x nominal along an axis: split")
     min_points: int = Field(default=30, ge=1, description="fewer points: false positive")
@@ -82,6 +85,10 @@ class FitParams(BaseModel):
     exhaust_aspect_ratio: float = Field(default=1.5, gt=1,
                                         description="vent long/short side >= this: exhaust, else supply")
     monitor_height_m: float = Field(default=1.1, gt=0, description="monitor height above the local floor, m")
+    keep_unconfirmed: list[str] = Field(default=["table"], description=(
+        "categories whose objects from recovered points are kept (flagged low_confidence, for review) "
+        "when their fit is not confident: a table-sized fragment at table height is a table even when "
+        "its sparse top fits poorly; elsewhere such objects are dropped"))
     recover_dropped: bool = Field(default=True, description="re-use points the instance stage dropped (label -1) "
                                                            "as fragments for healing and size classes")
     ignore_categories: list[str] = Field(default_factory=list, description="instance categories to skip")
@@ -140,8 +147,8 @@ def _top_above_floor(fragment: Fragment, shell: RoomShell, category: str) -> flo
     return float(np.quantile(fragment.points[:, 2], 0.98)) - floor_z
 
 
-def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, params: FitParams,
-             shell: RoomShell, report: FitReport, duplicates: bool) -> list[Fragment]:
+def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, merge_radius: float,
+             params: FitParams, shell: RoomShell, report: FitReport, duplicates: bool) -> list[Fragment]:
     spacing = params.bridge_spacing_m or instances.spacing_m or 0.005
     started = time.perf_counter()
     fragments = instances.fragments
@@ -150,7 +157,7 @@ def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, par
         voxel = 2.5 * (instances.spacing_m or 0.008)
         fragments = [part for f in fragments
                      for part in _without_structure(f, shell, strip, params.strip_wall_m, voxel, nominal)]
-    healed = heal(fragments, nominal, gap, spacing, params.merge_radius_m)
+    healed = heal(fragments, nominal, gap, spacing, merge_radius)
     healed_at = time.perf_counter()
     merged_pairs = 0
     if duplicates and params.merge_tier_duplicates:
@@ -194,11 +201,12 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     work: list[tuple[str, Fragment]] = []
     if "chair" in instances:
         work += [("chair", f) for f in _prepare(instances["chair"], chair_nominal, params.delta_gap_chair_m,
-                                                params, shell, report, duplicates=True)]
+                                                params.merge_radius_m, params, shell, report, duplicates=True)]
     if "table" in instances:
         table_nominal = NominalSize.from_extents(params.table_nominal_size)
         work = [("table", f) for f in _prepare(instances["table"], table_nominal, params.delta_gap_table_m,
-                                               params, shell, report, duplicates=False)] + work
+                                               params.merge_radius_table_m, params, shell, report,
+                                               duplicates=False)] + work
     started = time.perf_counter()
     tables = [fragment for category, fragment in work if category == "table"]
     table_items = progress.track(tables, desc="fitting tables") if progress is not None else tables
@@ -227,8 +235,8 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     chair_time = time.perf_counter() - chair_started
     report.timings_s["fitting"] = time.perf_counter() - started
     report.timings_s["per_chair"] = chair_time / len(chairs) if chairs else 0.0
-    unconfirmed = [p for p in placements if "recovered" in p.flags and "low_confidence" in p.flags]
-    placements = [p for p in placements if not ("recovered" in p.flags and "low_confidence" in p.flags)]
+    unconfirmed = [p for p in placements if _unconfirmed(p, params)]
+    placements = [p for p in placements if not _unconfirmed(p, params)]
     report.steps["recovered_unconfirmed_dropped"] = len(unconfirmed)
     kept, overlapping = drop_overlaps(placements, params.iou_threshold)
     report.steps["overlap"] = {"dropped": len(overlapping)}
@@ -246,6 +254,12 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     scene = Scene(name=name, shell=shell, patches=patches, objects=objects, occupants=occupants, monitors=monitors,
                   metadata={"fit": {"chair_templates": params.chair_templates}})
     return scene.with_default_configurations(), report
+
+
+def _unconfirmed(placement: Placement, params: FitParams) -> bool:
+    """An object built from recovered points whose fit is not confident, in a category not kept for review."""
+    return ("recovered" in placement.flags and "low_confidence" in placement.flags
+            and placement.category not in params.keep_unconfirmed)
 
 
 def _objects(placements: list[Placement], shell: RoomShell) -> list[SceneObject]:

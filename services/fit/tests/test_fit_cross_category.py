@@ -73,3 +73,24 @@ def test_objects_stand_on_the_floor_under_them_not_on_a_tier_elsewhere():
     scene, _ = fit_scene({"table": CategoryInstances("table", [fragment], 0.01)}, shell, FitParams())
     (table,) = scene.objects
     assert table.pose.position[2] == 0.0 and abs(table.procedural.height - 0.75) < 0.02
+
+
+def test_a_sparse_table_top_seen_as_strips_becomes_one_flagged_table():
+    """Stereo on a plain top: four 2 cm strips 18 cm apart across a 1.1 x 0.5 m top, from points the
+    instance stage dropped. The strips heal into one table (never into the neighbour 0.35 m away),
+    kept for review with low_confidence when the sparse top fits poorly."""
+    rng = np.random.default_rng(7)
+    strips = []
+    for x0 in (1.0, 2.45):  # two tables side by side, 0.35 m apart
+        for y in (1.77, 1.95, 2.13):
+            strips.append(rng.uniform((x0, y, 0.735), (x0 + 1.1, y + 0.02, 0.745), size=(150, 3)))
+    fragments = [Fragment(s, np.full((len(s), 3), 128, np.uint8), [k], ["recovered"]) for k, s in enumerate(strips)]
+    scene, report = fit_scene({"table": CategoryInstances("table", fragments, 0.01)},
+                              RoomShell(size=(5.0, 4.0, 2.8)), FitParams())
+    tables = sorted((o for o in scene.objects if o.category == "table"), key=lambda o: o.pose.position[0])
+    assert len(tables) == 2 and report.steps["table"]["objects"] == 2
+    for table, x0 in zip(tables, (1.0, 2.45)):
+        assert abs(table.pose.position[0] - (x0 + 0.55)) < 0.05 and abs(table.procedural.top_length - 1.1) < 0.05
+        assert len(table.provenance.merged_instance_ids) == 2 and {"healed", "recovered"} <= set(table.flags)
+    assert len(fit_scene({"table": CategoryInstances("table", fragments, 0.01)}, RoomShell(size=(5.0, 4.0, 2.8)),
+                         FitParams(merge_radius_table_m=0.1, keep_unconfirmed=[]))[0].objects) == 0
