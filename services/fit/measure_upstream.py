@@ -1,9 +1,10 @@
 """Fit on REAL upstream stage outputs of a synth capture, scored by roomflow.evaluate against the truth:
 `roomflow run` with services/fit/accuracy_chain.yaml (oracle poses, oracle dense cloud with noise and
-floaters, oracle masks with default corruption -> lift -> instance -> fit), or any other run config.
+floaters, oracle masks with default corruption -> lift -> instance -> fit), `--config demo` (the
+demo's CPU chain: COLMAP poses, SGBM stereo cloud, oracle masks) or any other run config file.
 
     .venv/bin/python -m roomflow.fit.measure_upstream PRESET [--frames N] [--width PX] [--work DIR]
-                                                      [--config RUN_CONFIG]
+                                                      [--config RUN_CONFIG|demo]
 
 Renders the capture once (kept in WORK/capture-PRESET-N-PX) and re-runs only stages whose code or
 inputs changed (the stage cache). A measurement, not a test: minutes per preset on 2 cores.
@@ -20,18 +21,27 @@ from roomflow.contracts.scene import Scene
 ACCURACY_CHAIN = Path(__file__).with_name("accuracy_chain.yaml")
 
 
-def measure(preset: str, frames: int, width: int, work: Path, config_path: Path = ACCURACY_CHAIN) -> str:
+def run_config(config: str):
+    """The RunConfig of a config file, or of the demo's chain up to fit for ``demo``."""
+    from roomflow.report.config import load_run_config
+    from roomflow.report.demo import demo_config
+
+    if config == "demo":
+        return demo_config().model_copy(update={"until": "fit"})
+    return load_run_config(Path(config))
+
+
+def measure(preset: str, frames: int, width: int, work: Path, config: str = str(ACCURACY_CHAIN)) -> str:
     """Render (once), run the chain up to fit, and return the evaluation table with fit's timings."""
     from roomflow.evaluate.scoring import evaluate_scenes
-    from roomflow.report.config import load_run_config
     from roomflow.report.run import run_capture
     from roomflow.synth.generate import SynthParams, synthesize
 
     capture = work / f"capture-{preset}-{frames}-{width}"
     if not (capture / "capture.json").exists():
         synthesize(SynthParams(preset=preset, frames=frames, width=width, video=False), capture)
-    out = work / f"run-{preset}-{frames}-{width}-{config_path.stem}"
-    _, run = run_capture(capture, out, load_run_config(config_path))
+    out = work / f"run-{preset}-{frames}-{width}-{Path(config).stem}"
+    _, run = run_capture(capture, out, run_config(config))
     truth = Scene.model_validate_json((capture / "truth" / "scene.json").read_text())
     pred = Scene.model_validate_json((out / "scene.json").read_text())
     report = evaluate_scenes(truth, pred)
@@ -40,7 +50,7 @@ def measure(preset: str, frames: int, width: int, work: Path, config_path: Path 
               if chair and chair.matches else float("nan"))
     fit = next((s for s in run.stages if s.stage == "fit"), None)
     fit_time = "cached" if fit is None or fit.cached else f"{fit.wall_seconds:.1f} s"
-    return (f"{preset} ({frames} frames, {width} px, {config_path.name}): fit stage {fit_time}\n"
+    return (f"{preset} ({frames} frames, {width} px, {Path(config).name}): fit stage {fit_time}\n"
             f"{report.table()}\nchairs within 10 deg of true yaw: {within:.1f} %; "
             f"missed {chair.missed if chair else []}, spurious {chair.spurious if chair else []}")
 
@@ -52,7 +62,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--frames", type=int, default=24)
     parser.add_argument("--width", type=int, default=1536)
     parser.add_argument("--work", type=Path, default=Path("/tmp/roomflow-fit-upstream"))
-    parser.add_argument("--config", type=Path, default=ACCURACY_CHAIN)
+    parser.add_argument("--config", default=str(ACCURACY_CHAIN), help="run config file, or demo")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     for preset in args.preset:
