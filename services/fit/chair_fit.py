@@ -9,9 +9,12 @@ symmetric-ish chairs. Here the backrest side is read from the points: the xy cen
 the top ``backrest_band`` of the chair's height lies behind the footprint centre (object -x), so the
 chair faces from the backrest through the centre. When that offset is clear (``>= prior_min_offset``
 x the nominal depth), candidates more than ``prior_window_deg`` from that facing are not chosen.
-When only the backrest is seen (no offset: the seat hidden behind a table), the chair borrows the
-facing its nearest clear neighbours agree on (rows face one way; flag ``facing_from_neighbours``),
-else it is flagged ``facing_unclear``.
+A sparse seat barely shifts the footprint: then the points below the backrest band (seat, legs)
+give the direction when they lie clearly in front of it. When only the backrest is seen (the seat
+hidden behind a table, or not reconstructed), the chair borrows the yaw its nearest neighbours with
+a facing of their own were fitted to (rows face one way; flag ``facing_from_neighbours``), else it
+is flagged ``facing_unclear``; and its ICP starts put the template's backrest on the seen backrest
+(not the template's centroid on it, which starts the seat 15-20 cm off and lets ICP slide).
 """
 
 from __future__ import annotations
@@ -64,21 +67,42 @@ class Placement:
     facing_prior_deg: float | None = None
 
 
+def split_at_backrest_band(points: np.ndarray, floor_z: float, band: float) -> tuple[np.ndarray, np.ndarray]:
+    """(xy of the points in the top ``band`` of the object's height above ``floor_z``: the backrest,
+    xy of the points below it: seat and legs)."""
+    heights = points[:, 2] - floor_z
+    high = heights >= (1 - band) * np.percentile(heights, 98)
+    return points[high, :2], points[~high, :2]
+
+
 def facing_prior(points: np.ndarray, floor_z: float, nominal: NominalSize, band: float,
-                 min_offset: float) -> float | None:
-    """Yaw (deg) the chair faces, from backrest towards footprint centre; None when unclear."""
+                 min_offset: float, seat_min_points: int = 30, seat_min_offset: float = 0.1) -> float | None:
+    """Yaw (deg) the chair faces: from the backrest (top ``band`` of its height) towards the footprint
+    centre when that is ``min_offset`` x nominal depth away, else towards the mean of the points below
+    the backrest band (at least ``seat_min_points``, ``seat_min_offset`` x depth away); None when
+    unclear."""
     from roomflow.fit.fragments import oriented_footprint
 
-    heights = points[:, 2] - floor_z
-    top = np.percentile(heights, 98)
-    high = points[heights >= (1 - band) * top, :2]
+    high, low = split_at_backrest_band(points, floor_z, band)
     if len(high) < 10:
         return None
     centre = np.asarray(oriented_footprint(points[:, :2]).centre)
     towards_front = centre - high.mean(axis=0)
     if np.linalg.norm(towards_front) < min_offset * nominal.short:
-        return None
+        # a sparse seat shifts the footprint little: the seat and leg points below the backrest band
+        # still lie in front of it
+        if len(low) < seat_min_points:
+            return None
+        towards_front = low.mean(axis=0) - high.mean(axis=0)
+        if np.linalg.norm(towards_front) < seat_min_offset * nominal.short:
+            return None
     return math.degrees(math.atan2(towards_front[1], towards_front[0])) % 360.0
+
+
+def backrest_centroid(points: np.ndarray, floor_z: float, band: float) -> tuple[float, float] | None:
+    """xy centroid (m) of the backrest band's points (``split_at_backrest_band``), None under 10 points."""
+    high, _ = split_at_backrest_band(points, floor_z, band)
+    return (float(high[:, 0].mean()), float(high[:, 1].mean())) if len(high) >= 10 else None
 
 
 def _choose(results, prior: float | None, window: float, centre=None, max_shift: float = float("inf")):
@@ -122,26 +146,33 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
     coarse_target = prepare_target(fragment.points, 2 * settings.voxel_m, 2 * settings.normal_radius_m)
     prior = facing_prior(fragment.points, floor_z, nominal, settings.backrest_band, settings.prior_min_offset)
     borrowed = fallback_prior if prior is None else None
+    # no facing of its own: the seat is not seen, the points are mostly the backrest, so every start
+    # puts the template's backrest on the seen one (not the template's centroid on the backrest)
+    seen_backrest = backrest_centroid(fragment.points, floor_z, settings.backrest_band) if prior is None else None
     coarse_yaws = [k * settings.coarse_step_deg for k in range(int(round(360 / settings.coarse_step_deg)))]
     best = None
     candidates: list[tuple[float, float]] = []
     for template_id in template_ids:
         template_points = sample_template(template_mesh(template_id), settings.voxel_m)
         coarse_points = template_points[::4]
+        anchor = (backrest_centroid(template_points, 0.0, settings.backrest_band)
+                  if seen_backrest is not None else None)
         coarse = [register_upright(coarse_points, coarse_target, yaw, floor_z, settings.fit_distance_m,
-                                   settings.coarse_distance_m, settings.max_iterations, refine=False)
+                                   settings.coarse_distance_m, settings.max_iterations, refine=False,
+                                   start_xy=seen_backrest if anchor else None, template_anchor_xy=anchor)
                   for yaw in coarse_yaws]
         candidates.extend((r.yaw_deg, r.fitness) for r in coarse)
         chosen = _choose(coarse, prior if prior is not None else borrowed, settings.prior_window_deg,
                          centre, settings.max_shift_m)
         if best is None or chosen.score > best[1].score:
-            best = (template_id, chosen, template_points)
-    template_id, best_coarse, template_points = best
+            best = (template_id, chosen, template_points, anchor)
+    template_id, best_coarse, template_points, anchor = best
     steps = int(settings.fine_window_deg // settings.fine_step_deg)
     offsets = [k * settings.fine_step_deg for k in range(-steps, steps + 1) if k != 0]
     fine = [register_upright(template_points, target, best_coarse.yaw_deg + offset, floor_z,
                              settings.fit_distance_m, settings.coarse_distance_m, settings.max_iterations,
-                             coarse_target=coarse_target, coarse_points=template_points[::4])
+                             coarse_target=coarse_target, coarse_points=template_points[::4],
+                             start_xy=seen_backrest if anchor else None, template_anchor_xy=anchor)
             for offset in offsets]
     candidates.extend((r.yaw_deg, r.fitness) for r in fine)
     final = _choose(fine, prior if prior is not None else borrowed, settings.prior_window_deg,

@@ -224,14 +224,17 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     floors = [_floor_for(fragment, shell) for fragment in chairs]
     priors = [facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band, chair_settings.prior_min_offset)
               for f, z in zip(chairs, floors)]
-    clear = [(f.footprint.centre, prior) for f, prior in zip(chairs, priors) if prior is not None]
-    items = list(zip(chairs, floors, priors))
+    # chairs that show their own facing first: the others borrow the yaws those fitted to (rows face one way)
+    items = sorted(zip(chairs, floors, priors), key=lambda item: item[2] is None)
     items = progress.track(items, desc="fitting chairs") if progress is not None else items
+    clear: list[tuple[tuple[float, float], float]] = []
     chair_started = time.perf_counter()
     for fragment, floor_z, prior in items:
         fallback = neighbour_facing(fragment.footprint.centre, clear) if prior is None else None
-        placements.append(fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings,
-                                    fallback))
+        placement = fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings, fallback)
+        if prior is not None and "low_confidence" not in placement.flags:
+            clear.append((fragment.footprint.centre, placement.yaw_deg))
+        placements.append(placement)
     chair_time = time.perf_counter() - chair_started
     report.timings_s["fitting"] = time.perf_counter() - started
     report.timings_s["per_chair"] = chair_time / len(chairs) if chairs else 0.0

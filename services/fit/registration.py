@@ -99,14 +99,17 @@ def coverage_of(template_points: np.ndarray, matrix: np.ndarray, target: Target,
 def register_upright(template_points: np.ndarray, target: Target, yaw_deg: float, floor_z: float,
                      fit_distance_m: float, coarse_distance_m: float, max_iterations: int,
                      start_xy: tuple[float, float] | None = None, refine: bool = True,
-                     coarse_target: Target | None = None, coarse_points: np.ndarray | None = None) -> UprightPose:
-    """ICP from ``yaw_deg`` with the template's footprint centre on ``start_xy`` (default: target centroid).
+                     coarse_target: Target | None = None, coarse_points: np.ndarray | None = None,
+                     template_anchor_xy: tuple[float, float] | None = None) -> UprightPose:
+    """ICP from ``yaw_deg`` with the template's ``template_anchor_xy`` (object frame; default: its point
+    centroid) on ``start_xy`` (default: the target centroid).
 
     The coarse pass (at ``coarse_distance_m``, at most 30 iterations) may run on a sparser
     ``coarse_target`` / ``coarse_points``; ``refine=False`` stops after it."""
     if start_xy is None:
         start_xy = tuple(target.points[:, :2].mean(axis=0))
-    template_centre = template_points[:, :2].mean(axis=0)
+    template_centre = (template_points[:, :2].mean(axis=0) if template_anchor_xy is None
+                       else np.asarray(template_anchor_xy, dtype=np.float64))
     rotation = upright_matrix(yaw_deg, (0.0, 0.0, 0.0))[:2, :2]
     offset = np.asarray(start_xy) - rotation @ template_centre
     init = upright_matrix(yaw_deg, (offset[0], offset[1], floor_z))

@@ -31,3 +31,53 @@ def test_neighbour_facing_needs_agreeing_neighbours():
     assert neighbour_facing((0.6, 2.5), row) == pytest.approx(270.0, abs=2.0)
     assert neighbour_facing((0.6, 2.5), [((0, 2.0), 270.0), ((0.6, 2.0), 90.0), ((1.2, 2.0), 0.0)]) is None
     assert neighbour_facing((20.0, 20.0), row) is None  # nobody within reach
+
+
+def _chair_points(x: float, y: float, yaw: float, seed: int) -> np.ndarray:
+    from roomflow import assets
+    from roomflow.contracts.scene import Pose, SceneObject
+
+    chair = SceneObject(id="c", category="chair", template_id="chair-four-leg",
+                        pose=Pose(position=(x, y, 0.0), yaw_deg=yaw), size=(0.45, 0.45, 0.85))
+    points = assets.sample_surface_points(assets.object_mesh(chair), 0.01, np.random.default_rng(seed))[0]
+    return points + np.random.default_rng(seed + 100).normal(0, 0.003, points.shape)
+
+
+def test_backrest_only_chairs_take_the_row_facing_and_sit_in_front_of_their_backrest():
+    """A row facing -y: two chairs fully seen, two seen only above the seat (stereo missed the seat).
+    The backrest-only ones borrow the fitted yaws of their neighbours and their ICP starts with the
+    template's backrest on the seen one, so they land on the right side of it."""
+    from roomflow.contracts.scene import RoomShell
+    from roomflow.fit.fragments import Fragment
+    from roomflow.fit.instances_io import CategoryInstances
+    from roomflow.fit.pipeline import FitParams, fit_scene
+
+    truth = [(0.8 + 0.6 * k, 2.0, -90.0 + 2 * k) for k in range(4)]
+    fragments = []
+    for k, (x, y, yaw) in enumerate(truth):
+        points = _chair_points(x, y, yaw, k)
+        if k in (1, 2):
+            points = points[points[:, 2] > 0.5]
+        fragments.append(Fragment(points, np.zeros((len(points), 3), np.uint8), [k]))
+    scene, _ = fit_scene({"chair": CategoryInstances("chair", fragments, 0.01)}, RoomShell(size=(4.0, 4.0, 2.8)),
+                         FitParams())
+    chairs = sorted(scene.objects, key=lambda o: o.pose.position[0])
+    assert len(chairs) == 4
+    for chair, (x, y, yaw) in zip(chairs, truth):
+        assert np.hypot(chair.pose.position[0] - x, chair.pose.position[1] - y) < 0.08  # the p95 target
+        assert abs((chair.pose.yaw_deg - yaw + 180) % 360 - 180) < 10
+    assert "facing_from_neighbours" in chairs[1].flags and "facing_from_neighbours" in chairs[2].flags
+
+
+def test_a_sparse_seat_still_gives_the_facing():
+    """The backrest plus the back strip of the seat (20 cm of it): the footprint centre moves 8 cm
+    (under the 9 cm a clear offset needs), the points below the backrest band lie clearly in front."""
+    from roomflow.fit.chair_fit import facing_prior
+    from roomflow.fit.sizing import NominalSize
+
+    points = _chair_points(1.0, 1.0, 90.0, 5)
+    backrest = points[points[:, 2] > 0.5]
+    seat = points[(points[:, 2] > 0.4) & (points[:, 2] <= 0.5) & (points[:, 1] < backrest[:, 1].min() + 0.2)]
+    sparse = np.vstack([backrest, seat])
+    facing = facing_prior(sparse, 0.0, NominalSize.from_extents((0.5, 0.5, 0.9)), 0.35, 0.2)
+    assert facing is not None and abs((facing - 90.0 + 180) % 360 - 180) < 30
