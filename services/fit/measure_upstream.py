@@ -4,7 +4,7 @@ floaters, oracle masks with default corruption -> lift -> instance -> fit), `--c
 demo's CPU chain: COLMAP poses, SGBM stereo cloud, oracle masks) or any other run config file.
 
     .venv/bin/python -m roomflow.fit.measure_upstream PRESET [--frames N] [--width PX] [--work DIR]
-                                                      [--config RUN_CONFIG|demo]
+                                                      [--config RUN_CONFIG|demo] [--backend STAGE=NAME]
 
 Renders the capture once (kept in WORK/capture-PRESET-N-PX) and re-runs only stages whose code or
 inputs changed (the stage cache). A measurement, not a test: minutes per preset on 2 cores.
@@ -21,17 +21,19 @@ from roomflow.contracts.scene import Scene
 ACCURACY_CHAIN = Path(__file__).with_name("accuracy_chain.yaml")
 
 
-def run_config(config: str):
-    """The RunConfig of a config file, or of the demo's chain up to fit for ``demo``."""
-    from roomflow.report.config import load_run_config
+def run_config(config: str, backends: list[str] | None = None):
+    """The RunConfig of a config file, or of the demo's chain up to fit for ``demo``, with
+    ``backends`` (STAGE=NAME) overriding its backends."""
+    from roomflow.report.config import load_run_config, with_overrides
     from roomflow.report.demo import demo_config
 
     if config == "demo":
-        return demo_config().model_copy(update={"until": "fit"})
-    return load_run_config(Path(config))
+        return with_overrides(demo_config(), backends, "fit")
+    return load_run_config(Path(config), backends)
 
 
-def measure(preset: str, frames: int, width: int, work: Path, config: str = str(ACCURACY_CHAIN)) -> str:
+def measure(preset: str, frames: int, width: int, work: Path, config: str = str(ACCURACY_CHAIN),
+            backends: list[str] | None = None) -> str:
     """Render (once), run the chain up to fit, and return the evaluation table with fit's timings."""
     from roomflow.evaluate.scoring import evaluate_scenes
     from roomflow.report.run import run_capture
@@ -40,8 +42,9 @@ def measure(preset: str, frames: int, width: int, work: Path, config: str = str(
     capture = work / f"capture-{preset}-{frames}-{width}"
     if not (capture / "capture.json").exists():
         synthesize(SynthParams(preset=preset, frames=frames, width=width, video=False), capture)
-    out = work / f"run-{preset}-{frames}-{width}-{Path(config).stem}"
-    _, run = run_capture(capture, out, run_config(config))
+    suffix = "".join(f"-{b.replace('=', '_')}" for b in backends or [])
+    out = work / f"run-{preset}-{frames}-{width}-{Path(config).stem}{suffix}"
+    _, run = run_capture(capture, out, run_config(config, backends))
     truth = Scene.model_validate_json((capture / "truth" / "scene.json").read_text())
     pred = Scene.model_validate_json((out / "scene.json").read_text())
     report = evaluate_scenes(truth, pred)
@@ -50,7 +53,7 @@ def measure(preset: str, frames: int, width: int, work: Path, config: str = str(
               if chair and chair.matches else float("nan"))
     fit = next((s for s in run.stages if s.stage == "fit"), None)
     fit_time = "cached" if fit is None or fit.cached else f"{fit.wall_seconds:.1f} s"
-    return (f"{preset} ({frames} frames, {width} px, {Path(config).name}): fit stage {fit_time}\n"
+    return (f"{preset} ({frames} frames, {width} px, {Path(config).name}{' ' + ' '.join(backends) if backends else ''}): fit stage {fit_time}\n"
             f"{report.table()}\nchairs within 10 deg of true yaw: {within:.1f} %; "
             f"missed {chair.missed if chair else []}, spurious {chair.spurious if chair else []}")
 
@@ -63,10 +66,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--width", type=int, default=1536)
     parser.add_argument("--work", type=Path, default=Path("/tmp/roomflow-fit-upstream"))
     parser.add_argument("--config", default=str(ACCURACY_CHAIN), help="run config file, or demo")
+    parser.add_argument("--backend", action="append", default=[], metavar="STAGE=NAME",
+                        help="override a backend, e.g. sfm=oracle (poses from truth)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     for preset in args.preset:
-        print(measure(preset, args.frames, args.width, args.work, args.config), flush=True)
+        print(measure(preset, args.frames, args.width, args.work, args.config, args.backend), flush=True)
 
 
 if __name__ == "__main__":

@@ -54,7 +54,12 @@ def load_run_config(path: Path | None, backend_overrides: list[str] | None = Non
             data = json.loads(text)
     from roomflow.contracts.loading import parse_model
 
-    config = parse_model(RunConfig, data, str(path) if path else "run config")
+    return with_overrides(parse_model(RunConfig, data, str(path) if path else "run config"), backend_overrides, until)
+
+
+def with_overrides(config: RunConfig, backend_overrides: list[str] | None = None, until: str | None = None) -> RunConfig:
+    """``config`` with --backend STAGE=NAME items and --until applied (InputError on a bad one)."""
+    config = config.model_copy(deep=True)
     for item in backend_overrides or []:
         if "=" not in item:
             raise InputError(f"--backend {item!r} is not STAGE=NAME", hint="e.g. --backend nerf=oracle")
