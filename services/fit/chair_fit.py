@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from roomflow.fit.fragments import Fragment
-from roomflow.fit.registration import (angle_difference_deg, prepare_target, register_upright,
-                                       sample_template)
+from roomflow.fit.registration import (angle_difference_deg, fitness_of, prepare_target, register_upright,
+                                       sample_template, upright_matrix)
 from roomflow.fit.sizing import NominalSize
 from roomflow.fit.templates import template_info, template_mesh
 
@@ -179,12 +179,20 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
                     centre, settings.max_shift_m)
     extents = template_info(template_id).nominal_size
     flags = list(fragment.flags)
-    if final.fitness < settings.tau_fit or math.dist(final.position[:2], centre) > settings.max_shift_m:
+    position, yaw, fitness = final.position, final.yaw_deg, final.fitness
+    if math.dist(final.position[:2], centre) > settings.max_shift_m:
+        # every start slid off the points: the chair stays on its points (flagged), not where ICP went
+        facing = prior if prior is not None else borrowed
+        position = (float(centre[0]), float(centre[1]), float(floor_z))
+        yaw = facing if facing is not None else final.yaw_deg
+        fitness = fitness_of(template_points, upright_matrix(yaw, position), target, settings.fit_distance_m)
+        flags += ["low_confidence", "icp_diverged"]
+    elif final.fitness < settings.tau_fit:
         flags.append("low_confidence")
     if prior is None and borrowed is None:
         flags.append("facing_unclear")
     elif prior is None:
         flags.append("facing_from_neighbours")
-    return Placement("chair", final.position, final.yaw_deg, extents, final.fitness, template_id=template_id,
+    return Placement("chair", position, yaw, extents, fitness, template_id=template_id,
                      flags=sorted(set(flags)), instance_ids=list(fragment.instance_ids),
                      candidates=candidates, facing_prior_deg=prior)

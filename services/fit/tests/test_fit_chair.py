@@ -41,3 +41,22 @@ def test_fit_keeps_the_icp_pose_and_the_right_template(template, yaw):
     assert placement.position[2] == 0.0 and placement.fitness > 0.05 and "low_confidence" not in placement.flags
     assert placement.instance_ids == [7]
     assert len(placement.candidates) == 2 * 8 + 8  # 8 coarse per template + 8 fine
+
+
+def test_a_chair_whose_icp_slides_off_stays_on_its_points(monkeypatch):
+    """Every ICP start sliding 2 m away (a sparse or odd fragment) must not move the chair off its
+    points: it is placed on their footprint centre at its facing, flagged."""
+    from roomflow.fit import chair_fit
+    from roomflow.fit.registration import UprightPose
+
+    def slid_off(template_points, target, yaw_deg, floor_z, *args, **kwargs):
+        return UprightPose(yaw_deg % 360.0, (4.0, 0.0, floor_z), 0.4)
+
+    monkeypatch.setattr(chair_fit, "register_upright", slid_off)
+    points = _points("chair-four-leg", 90.0, 3)
+    placement = fit_chair(Fragment(points, np.zeros((len(points), 3), np.uint8), [1]), ["chair-four-leg"], NOMINAL,
+                          floor_z=0.0)
+    centre = Fragment(points, np.zeros((len(points), 3), np.uint8)).footprint.centre
+    assert np.allclose(placement.position[:2], centre) and placement.position[2] == 0.0
+    assert angle_difference_deg(placement.yaw_deg, 90.0) < 30  # the backrest's facing, not a slid ICP yaw
+    assert {"low_confidence", "icp_diverged"} <= set(placement.flags)
