@@ -1,7 +1,7 @@
 """Fit on real upstream outputs: `roomflow run` with services/fit/accuracy_chain.yaml (oracle poses,
 oracle dense cloud with noise and floaters, oracle masks with default corruption -> lift -> instance
--> fit) on the tiny preset and a small tiered room, scored by roomflow.evaluate against the capture's truth: the issue's
-targets."""
+-> fit) on the tiny preset and a small tiered room, scored by roomflow.evaluate against the capture's
+truth: the issue's targets."""
 
 from __future__ import annotations
 
