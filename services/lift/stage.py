@@ -62,7 +62,7 @@ class LiftParams(BaseModel):
     ceiling_cell_m: float = Field(default=0.02, gt=0, description="grid cell of ceiling-surface categories, m")
 
 
-@stage("lift", version="4", params=LiftParams,
+@stage("lift", version="5", params=LiftParams,
        inputs={"cloud": "point cloud .npy", "cameras": "camera set JSON", "masks": "mask set folder"},
        outputs={"lifted": "folder: <category>.npz points/colors/index + lift.json",
                 "votes": "folder: <category>.npy uint16 votes per input point"})
