@@ -15,7 +15,6 @@ from scipy.spatial import cKDTree
 
 from roomflow.contracts.scene import Pose
 from roomflow.fit.chair_fit import Placement
-from roomflow.fit.fragments import Fragment
 
 
 def table_surface_tree(tables: list[Placement], spacing_m: float = 0.01) -> cKDTree | None:

@@ -5,7 +5,8 @@ mask), re-split what they joined -> heal (link fragments, merge small ones, pair
 tier duplicates -> size classes (drop undersized, split oversized) -> drop flat pieces whose top stays
 near the floor (floor patches in a mask) -> fit (tables first, procedural; then chairs, templates by
 ICP, dropping chair fragments that lie on a fitted table) -> overlap pass on real IoU. Vents become
-ceiling patches, people occupants, and the shell and monitor points come from the room cloud. Every step's counts and time go to the summary.
+ceiling patches, people occupants, and the shell and monitor points come from the room cloud. Every
+step's counts and time go to the summary.
 """
 
 from __future__ import annotations
@@ -198,29 +199,18 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     table_settings = TableFitSettings(voxel_m=params.voxel_m, fit_distance_m=fit_distance,
                                       normal_radius_m=5 * params.voxel_m, max_iterations=params.max_iterations,
                                       tau_fit=params.tau_fit_table)
-    work: list[tuple[str, Fragment]] = []
-    if "chair" in instances:
-        work += [("chair", f) for f in _prepare(instances["chair"], chair_nominal, params.delta_gap_chair_m,
-                                                params.merge_radius_m, params, shell, report, duplicates=True)]
-    if "table" in instances:
-        table_nominal = NominalSize.from_extents(params.table_nominal_size)
-        work = [("table", f) for f in _prepare(instances["table"], table_nominal, params.delta_gap_table_m,
-                                               params.merge_radius_table_m, params, shell, report,
-                                               duplicates=False)] + work
+    chair_fragments = _prepare(instances["chair"], chair_nominal, params.delta_gap_chair_m, params.merge_radius_m,
+                               params, shell, report, duplicates=True) if "chair" in instances else []
+    tables = _prepare(instances["table"], NominalSize.from_extents(params.table_nominal_size),
+                      params.delta_gap_table_m, params.merge_radius_table_m, params, shell, report,
+                      duplicates=False) if "table" in instances else []
     started = time.perf_counter()
-    tables = [fragment for category, fragment in work if category == "table"]
     table_items = progress.track(tables, desc="fitting tables") if progress is not None else tables
     placements += [fit_table(fragment, _floor_for(fragment, shell), table_settings) for fragment in table_items]
-    surfaces = table_surface_tree([p for p in placements if p.category == "table"])
-    chairs, on_tables = [], 0
-    for category, fragment in work:
-        if category != "chair":
-            continue
-        if share_on_tables(fragment.points, surfaces, params.on_table_distance_m) >= params.on_table_share:
-            on_tables += 1  # a table leg or top seen through a chair mask
-        else:
-            chairs.append(fragment)
-    report.steps["chair_on_table_dropped"] = on_tables
+    surfaces = table_surface_tree(placements)
+    chairs = [f for f in chair_fragments  # not a table leg or top seen through a chair mask
+              if share_on_tables(f.points, surfaces, params.on_table_distance_m) < params.on_table_share]
+    report.steps["chair_on_table_dropped"] = len(chair_fragments) - len(chairs)
     floors = [_floor_for(fragment, shell) for fragment in chairs]
     priors = [facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band, chair_settings.prior_min_offset)
               for f, z in zip(chairs, floors)]
