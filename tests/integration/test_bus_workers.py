@@ -109,17 +109,7 @@ def bus(nats_server, s3_store_url, tmp_path):
 
 def test_killed_worker_job_completes_on_the_other_with_one_output(bus, tmp_path):
     """SIGKILL the worker running a job: the other worker finishes it; one output, one result, none lost."""
-    url, store_url, start = bus
-    store = open_store(store_url)
-    cloud = _put_cloud(store, tmp_path, points=60_000)
-    first, second = start("voxeldown", "voxeldown")
-    run_id = f"kill-{uuid.uuid4().hex[:8]}"
-    job = StageJob(job_id=f"{run_id}-voxeldown", run_id=run_id, stage="voxeldown", inputs={"cloud": cloud},
-                   params={"voxel_m": 0.03, "passes": 25})
-
-    asyncio.run(_submit_only(url, job))
-    victim = _worker_running_a_job([first, second])
-    survivor = second if victim is first else first
+    url, store, cloud, job, victim, survivor = _slow_job_on_two_workers(bus, tmp_path, "kill", seed=1)
     import time
     time.sleep(1.0)  # well inside the job (25 passes take several seconds)
     assert 'roomflow_jobs_done_total{stage="voxeldown"}' not in servers.scrape(victim.extra["metrics_port"]) or \
@@ -143,9 +133,24 @@ def test_killed_worker_job_completes_on_the_other_with_one_output(bus, tmp_path)
     assert store.exists(output)
     reduced = open_cloud(store.materialize(output, tmp_path / "out" / "cloud.npy"))
     assert 0 < len(reduced) < 60_000
-    results = [json.loads(data) for data in asyncio.run(_replay(result_subject(run_id), RESULTS_STREAM))]
+    results = [json.loads(data) for data in asyncio.run(_replay(result_subject(job.run_id), RESULTS_STREAM))]
     assert [item["job_id"] for item in results] == [job.job_id], "exactly one result"
     assert asyncio.run(_consumer_backlog(url, "voxeldown")) == (0, 0), "nothing pending or unacked"
+
+
+def _slow_job_on_two_workers(bus, tmp_path, prefix: str, seed: int, max_deliver: int = 5):
+    """Two voxeldown workers and a job of several seconds submitted to them, running on one:
+    (nats url, store, input cloud ref, job, the worker running it, the other worker)."""
+    url, store_url, start = bus
+    store = open_store(store_url)
+    cloud = _put_cloud(store, tmp_path, points=60_000, seed=seed)
+    first, second = start("voxeldown", "voxeldown", max_deliver=max_deliver)
+    run_id = f"{prefix}-{uuid.uuid4().hex[:8]}"
+    job = StageJob(job_id=f"{run_id}-voxeldown", run_id=run_id, stage="voxeldown", inputs={"cloud": cloud},
+                   params={"voxel_m": 0.03, "passes": 25})
+    asyncio.run(_submit_only(url, job))
+    victim = _worker_running_a_job([first, second])
+    return url, store, cloud, job, victim, second if victim is first else first
 
 
 def _worker_running_a_job(workers: list[servers.Process]) -> servers.Process:
@@ -162,16 +167,7 @@ def _worker_running_a_job(workers: list[servers.Process]) -> servers.Process:
 def test_a_job_whose_every_delivery_dies_is_dead_lettered_and_reported(bus, tmp_path):
     """max_deliver 1: the worker running the job is killed; JetStream gives up; the other worker
     dead-letters it, publishes a failed result and removes it from the queue."""
-    url, store_url, start = bus
-    store = open_store(store_url)
-    cloud = _put_cloud(store, tmp_path, points=60_000, seed=2)
-    first, second = start("voxeldown", "voxeldown", max_deliver=1)
-    run_id = f"doomed-{uuid.uuid4().hex[:8]}"
-    job = StageJob(job_id=f"{run_id}-voxeldown", run_id=run_id, stage="voxeldown", inputs={"cloud": cloud},
-                   params={"voxel_m": 0.03, "passes": 25})
-    asyncio.run(_submit_only(url, job))
-    victim = _worker_running_a_job([first, second])
-    survivor = second if victim is first else first
+    url, _, _, job, victim, survivor = _slow_job_on_two_workers(bus, tmp_path, "doomed", seed=2, max_deliver=1)
     victim.kill()
 
     result = asyncio.run(_wait_only(url, job, timeout_s=30))
