@@ -12,7 +12,7 @@ export PIP_DISABLE_PIP_VERSION_CHECK := 1
 PYTEST_ARGS ?=
 DEMO_OUT ?= demo-out
 
-.PHONY: setup system venv demo test test-fast bench proto lint clean
+.PHONY: setup system venv source-paths demo test test-fast bench proto lint clean
 
 setup: system venv
 
@@ -25,32 +25,42 @@ system:
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing >/dev/null; \
 	fi
 
-# The project venv; reinstalled only when pyproject.toml changes.
+# The project venv; reinstalled only when pyproject.toml changes. The editable install is plain
+# path entries (roomflow-source.pth: shared/ and every services/<stage>/), not setuptools' import
+# hook, so IDEs and import-graph tools resolve every module from the source tree.
 venv: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
 	@$(PIP) install -q --upgrade pip 2>&1 | grep -v -i warning || true
 	@$(PIP) install -q -e '.[dev]' 2>&1 | grep -v -i -E "warning|location" || true
-	@$(PY) -c "import roomflow, open3d, pycolmap, cv2, nats, minio" 
+	@$(MAKE) --no-print-directory source-paths
+	@$(PY) -c "import roomflow.core, open3d, pycolmap, cv2, nats, minio"
 	@touch $@
+
+# Replace setuptools' editable finder by one .pth line per source root.
+source-paths:
+	@site=$$($(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])"); \
+	rm -f $$site/__editable__*roomflow*; \
+	{ echo "$(CURDIR)/shared"; for d in $(CURDIR)/services/*/; do echo "$${d%/}"; done; } > $$site/roomflow-source.pth
 
 demo: setup
 	$(VENV)/bin/roomflow demo --out $(DEMO_OUT)
 
 test: setup
+	$(VENV)/bin/lint-imports --no-cache
 	$(VENV)/bin/pytest -q $(PYTEST_ARGS)
 
 test-fast: setup
 	$(VENV)/bin/pytest -q -m "not slow and not integration" $(PYTEST_ARGS)
 
 bench: setup
-	$(PY) -m roomflow.bench
+	$(PY) -m roomflow.core.bench
 
 proto: venv
 	$(VENV)/bin/roomflow schemas --out proto
 
 lint: venv
-	$(VENV)/bin/python -m compileall -q shared services tests
+	$(VENV)/bin/lint-imports --no-cache
 
 clean:
 	rm -rf $(DEMO_OUT) .pytest_cache

@@ -3,7 +3,7 @@
 # Build the images first, in order (base -> CPU stages; solve -> mesh): docker/build-images.sh
 #   docker compose -f docker/docker-compose.yml --profile pipeline up -d    # every stage worker
 #   docker compose -f docker/docker-compose.yml --profile stubbed up -d     # builtin test stages only
-# then submit from the host with roomflow.bus.client.BusExecutor(
+# then submit from the host with roomflow.core.bus.client.BusExecutor(
 # "nats://127.0.0.1:4222") with store s3+http://127.0.0.1:9000/roomflow.
 # The nerf and segment workers need the NVIDIA container toolkit (GPU reservations below);
 # mount model checkpoints into ./models (segment reads them at /models).

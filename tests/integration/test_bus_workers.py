@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 import servers
-from roomflow.bus.client import BusExecutor, connect, submit_job, wait_result
-from roomflow.bus.subjects import (
+from roomflow.core.bus.client import BusExecutor, connect, submit_job, wait_result
+from roomflow.core.bus.subjects import (
     DEAD_STREAM, JOBS_STREAM, RESULTS_STREAM, consumer_name, dead_subject, job_subject, result_subject,
 )
-from roomflow.contracts.job import StageJob
-from roomflow.formats.cloud import make_cloud, open_cloud, save_cloud
-from roomflow.runner import PipelineSpec, run_pipeline
-from roomflow.store import open_store
-from roomflow.store.folder import FolderStore
+from roomflow.core.contracts.job import StageJob
+from roomflow.core.formats.cloud import make_cloud, open_cloud, save_cloud
+from roomflow.core.runner import PipelineSpec, run_pipeline
+from roomflow.core.store import open_store
+from roomflow.core.store.folder import FolderStore
 
 pytestmark = pytest.mark.integration
 

@@ -9,9 +9,9 @@ import tracemalloc
 import pytest
 
 import servers
-from roomflow.errors import NotFoundError, StoreError
-from roomflow.store import open_store
-from roomflow.store.s3 import S3Store
+from roomflow.core.errors import NotFoundError, StoreError
+from roomflow.core.store import open_store
+from roomflow.core.store.s3 import S3Store
 
 pytestmark = pytest.mark.integration
 

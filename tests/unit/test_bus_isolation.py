@@ -1,4 +1,4 @@
-"""Only roomflow.bus talks to NATS and only the S3 adapter to minio: stages stay transport-free."""
+"""Only roomflow.core.bus talks to NATS and only the S3 adapter to minio: stages stay transport-free."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-ALLOWED = {"nats": {ROOT / "shared" / "bus"}, "minio": {ROOT / "shared" / "store" / "s3.py"}}
+CORE = ROOT / "shared" / "roomflow" / "core"
+ALLOWED = {"nats": {CORE / "bus"}, "minio": {CORE / "store" / "s3.py"}}
 
 
 def _imported_roots(path: Path) -> set[str]:

@@ -13,12 +13,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from roomflow.bus.subjects import dead_subject, progress_subject, result_subject
-from roomflow.bus.worker import Worker, WorkerConfig, backoff_delay
-from roomflow.contracts.job import StageJob, StageResult
-from roomflow.errors import StoreError
-from roomflow.formats.cloud import make_cloud, save_cloud
-from roomflow.store.folder import FolderStore
+from roomflow.core.bus.subjects import dead_subject, progress_subject, result_subject
+from roomflow.core.bus.worker import Worker, WorkerConfig, backoff_delay
+from roomflow.core.contracts.job import StageJob, StageResult
+from roomflow.core.errors import StoreError
+from roomflow.core.formats.cloud import make_cloud, save_cloud
+from roomflow.core.store.folder import FolderStore
 
 
 class FakeMessage:
@@ -188,7 +188,7 @@ def _closed_port() -> int:
 def test_unreachable_nats_is_one_clear_error_and_sigterm_ends_the_wait(tmp_path):
     import time
 
-    from roomflow.errors import RoomflowError
+    from roomflow.core.errors import RoomflowError
 
     url = f"nats://127.0.0.1:{_closed_port()}"
     config = WorkerConfig(stage="voxeldown", nats_url=url, store_url=str(tmp_path / "s"), connect_wait_s=1.0)
@@ -210,8 +210,8 @@ def test_unreachable_nats_is_one_clear_error_and_sigterm_ends_the_wait(tmp_path)
 def test_bus_executor_with_no_nats_fails_fast_with_the_url():
     import time
 
-    from roomflow.bus.client import BusExecutor
-    from roomflow.errors import RoomflowError
+    from roomflow.core.bus.client import BusExecutor
+    from roomflow.core.errors import RoomflowError
 
     url = f"nats://127.0.0.1:{_closed_port()}"
     started = time.monotonic()

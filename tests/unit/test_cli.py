@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOMFLOW = [sys.executable, "-m", "roomflow.cli"]
+ROOMFLOW = [sys.executable, "-m", "roomflow.core.cli"]
 
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roomflow.errors import InputError
-from roomflow.formats.cloud import CLOUD_DTYPE, CloudWriter, iter_chunks, make_cloud, open_cloud, save_cloud, write_ply, xyz_of
+from roomflow.core.errors import InputError
+from roomflow.core.formats.cloud import CLOUD_DTYPE, CloudWriter, iter_chunks, make_cloud, open_cloud, save_cloud, write_ply, xyz_of
 
 
 def test_writer_streams_chunks_and_memory_maps(tmp_path: Path) -> None:

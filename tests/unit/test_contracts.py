@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roomflow.contracts import (ArtifactRef, CameraSet, Configuration, MonitorPoint, Occupant, Pose,
+from roomflow.core.contracts import (ArtifactRef, CameraSet, Configuration, MonitorPoint, Occupant, Pose,
                                 ProceduralTable, RoomShell, Scene, SceneObject, StageJob, StageResult,
                                 Tier, VentPatch, load_model, parse_model)
-from roomflow.errors import InputError
-from roomflow.geometry.rig import RigParams, truth_camera_set
-from roomflow.schemas import schema_documents
+from roomflow.core.errors import InputError
+from roomflow.core.geometry.rig import RigParams, truth_camera_set
+from roomflow.core.schemas import schema_documents
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -9,7 +9,7 @@ from urllib.parse import urlsplit
 import pytest
 import yaml
 
-from roomflow.stages import STAGE_MODULES, get_stage
+from roomflow.core.stages import STAGE_MODULES, get_stage
 
 DOCKER = Path(__file__).resolve().parents[2] / "docker"
 ROOT = DOCKER.parent
@@ -33,7 +33,7 @@ def _option(command: list[str], flag: str) -> str:
 
 def _stage_importable(stage: str) -> bool:
     module = STAGE_MODULES[stage]
-    if module.startswith("roomflow.builtin_stages"):
+    if module.startswith("roomflow.core.builtin_stages"):
         return True
     service = module.split(".")[1]
     return (ROOT / "services" / service / "stage.py").is_file()

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from roomflow.contracts.artifact import ArtifactRef, MediaType
-from roomflow.errors import NotFoundError
-from roomflow.store import open_store
-from roomflow.store.folder import FolderStore
+from roomflow.core.contracts.artifact import ArtifactRef, MediaType
+from roomflow.core.errors import NotFoundError
+from roomflow.core.store import open_store
+from roomflow.core.store.folder import FolderStore
 
 
 def test_put_is_content_addressed_and_idempotent(tmp_path: Path) -> None:

@@ -8,14 +8,14 @@ from pathlib import Path
 import pytest
 import yaml
 
-from roomflow.bus.subjects import JOBS_STREAM, consumer_name
-from roomflow.stages import STAGE_MODULES
+from roomflow.core.bus.subjects import JOBS_STREAM, consumer_name
+from roomflow.core.stages import STAGE_MODULES
 
 K8S = Path(__file__).resolve().parents[2] / "deploy" / "k8s"
 ROOT = K8S.parents[1]
 KUBERNETES_VERSION = "1.33.0"  # kubernetes-validate ships offline schemas for it
 BUILTIN = {"samplecloud", "voxeldown", "cloudstats"}
-WORKER_SHUTDOWN_GRACE_S = 20  # roomflow.bus.worker.WorkerConfig.shutdown_grace_s
+WORKER_SHUTDOWN_GRACE_S = 20  # roomflow.core.bus.worker.WorkerConfig.shutdown_grace_s
 
 
 def _documents(folder: Path) -> list[tuple[str, dict]]:

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from roomflow.errors import InputError
-from roomflow.geometry.levels import outer_levels
+from roomflow.core.errors import InputError
+from roomflow.core.geometry.levels import outer_levels
 
 
 def _wall_pair(noise_m: float, seed: int = 0) -> np.ndarray:

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from pydantic import BaseModel
 
-from roomflow.contracts.job import StageJob
-from roomflow.errors import InputError
-from roomflow.execute import execute_job
-from roomflow.formats.cloud import open_cloud
-from roomflow.runner import PipelineSpec, StageFailed, Step, run_pipeline
-from roomflow.stages import StageContext, stage
-from roomflow.store.folder import FolderStore
+from roomflow.core.contracts.job import StageJob
+from roomflow.core.errors import InputError
+from roomflow.core.execute import execute_job
+from roomflow.core.formats.cloud import open_cloud
+from roomflow.core.runner import PipelineSpec, StageFailed, Step, run_pipeline
+from roomflow.core.stages import StageContext, stage
+from roomflow.core.store.folder import FolderStore
 
 
 def demo_spec(voxel_m: float = 0.1) -> PipelineSpec:

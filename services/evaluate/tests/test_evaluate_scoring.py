@@ -6,10 +6,10 @@ import logging
 import numpy as np
 import pytest
 
-from roomflow.contracts.scene import Pose, SceneObject
+from roomflow.core.contracts.scene import Pose, SceneObject
 from roomflow.evaluate.scoring import EvaluateParams, evaluate_scenes, yaw_difference_deg
-from roomflow.progress import Progress
-from roomflow.stages import StageContext, get_stage
+from roomflow.core.progress import Progress
+from roomflow.core.stages import StageContext, get_stage
 from roomflow.synth.layout import build_room
 from roomflow.synth.spec import preset_spec
 
@@ -93,7 +93,7 @@ def test_evaluate_stage_writes_the_report(tmp_path, truth):
 
 
 def test_bad_scene_file_is_an_input_error(tmp_path):
-    from roomflow.errors import InputError
+    from roomflow.core.errors import InputError
     from roomflow.evaluate.load import load_scene
 
     (tmp_path / "bad.json").write_text('{"shell": {"size": [1, -2, 3]}}')

@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import pytest
 
-from roomflow.contracts.scene import Scene
+from roomflow.core.contracts.scene import Scene
 from roomflow.evaluate.scoring import evaluate_scenes
 from roomflow.fit.measure_upstream import ACCURACY_CHAIN, run_config
-from roomflow.report.run import run_capture
+from roomflow.workflow.run import run_capture
 from roomflow.synth.generate import SynthParams, synthesize
 
 pytestmark = pytest.mark.slow

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from roomflow import assets
-from roomflow.contracts.scene import Pose, SceneObject
+from roomflow.core import assets
+from roomflow.core.contracts.scene import Pose, SceneObject
 from roomflow.fit.chair_fit import facing_prior, fit_chair
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.registration import angle_difference_deg

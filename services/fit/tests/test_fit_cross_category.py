@@ -3,8 +3,8 @@ chairs stay); every object stands on the floor level under it."""
 
 import numpy as np
 
-from roomflow import assets
-from roomflow.contracts.scene import Pose, ProceduralTable, RoomShell, SceneObject
+from roomflow.core import assets
+from roomflow.core.contracts.scene import Pose, ProceduralTable, RoomShell, SceneObject
 from roomflow.fit.chair_fit import Placement
 from roomflow.fit.cross_category import share_on_tables, table_surface_tree
 from roomflow.fit.fragments import Fragment
@@ -62,7 +62,7 @@ def test_fit_scene_drops_a_table_leg_labelled_chair_but_keeps_the_tucked_chair()
 def test_objects_stand_on_the_floor_under_them_not_on_a_tier_elsewhere():
     """A table in front of the tiers whose leg ends are hidden (lowest points 0.3 m up) stands on the
     floor under it (z 0), not on the first tier (0.25 m) that starts 1 m behind it."""
-    from roomflow.contracts.scene import Tier
+    from roomflow.core.contracts.scene import Tier
 
     shell = RoomShell(kind="tiered", size=(4.0, 6.0, 3.0),
                       tiers=[Tier(axis="y", start=3.0, end=4.0, floor_z=0.25), Tier(axis="y", start=4.0, end=6.0,

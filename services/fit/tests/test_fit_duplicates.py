@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from roomflow.contracts.scene import Pose, RoomShell, Scene, SceneObject, Tier
+from roomflow.core.contracts.scene import Pose, RoomShell, Scene, SceneObject, Tier
 from roomflow.fit.duplicates import merge_tier_duplicates
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.sizing import NominalSize, size_filter

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from roomflow.contracts.scene import Pose, RoomShell, Scene, SceneObject
+from roomflow.core.contracts.scene import Pose, RoomShell, Scene, SceneObject
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.healing import bridge_points, heal
 from roomflow.fit.sizing import NominalSize, size_filter

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from roomflow import assets
-from roomflow.contracts.scene import Occupant, Pose, RoomShell, Scene, SceneObject
+from roomflow.core import assets
+from roomflow.core.contracts.scene import Occupant, Pose, RoomShell, Scene, SceneObject
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.instances_io import CategoryInstances
 from roomflow.fit.pipeline import FitParams, fit_scene

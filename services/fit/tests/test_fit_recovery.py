@@ -34,8 +34,8 @@ def test_neighbour_facing_needs_agreeing_neighbours():
 
 
 def _chair_points(x: float, y: float, yaw: float, seed: int) -> np.ndarray:
-    from roomflow import assets
-    from roomflow.contracts.scene import Pose, SceneObject
+    from roomflow.core import assets
+    from roomflow.core.contracts.scene import Pose, SceneObject
 
     chair = SceneObject(id="c", category="chair", template_id="chair-four-leg",
                         pose=Pose(position=(x, y, 0.0), yaw_deg=yaw), size=(0.45, 0.45, 0.85))
@@ -47,7 +47,7 @@ def test_backrest_only_chairs_take_the_row_facing_and_sit_in_front_of_their_back
     """A row facing -y: two chairs fully seen, two seen only above the seat (stereo missed the seat).
     The backrest-only ones borrow the fitted yaws of their neighbours and their ICP starts with the
     template's backrest on the seen one, so they land on the right side of it."""
-    from roomflow.contracts.scene import RoomShell
+    from roomflow.core.contracts.scene import RoomShell
     from roomflow.fit.fragments import Fragment
     from roomflow.fit.instances_io import CategoryInstances
     from roomflow.fit.pipeline import FitParams, fit_scene

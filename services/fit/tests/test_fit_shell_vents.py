@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from roomflow.contracts.scene import RoomShell, Tier
+from roomflow.core.contracts.scene import RoomShell, Tier
 from roomflow.fit.chair_fit import Placement
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.monitors import default_monitors

@@ -5,8 +5,8 @@ import numpy as np
 from roomflow.fit.fragments import Fragment, merge
 from roomflow.fit.sizing import NominalSize, SizeClass, classify, size_filter
 from roomflow.fit.synthetic import Corruption, sample_visible
-from roomflow.contracts.scene import Pose, SceneObject
-from roomflow import assets
+from roomflow.core.contracts.scene import Pose, SceneObject
+from roomflow.core import assets
 
 NOMINAL = NominalSize.from_extents((0.5, 0.5, 0.9))
 

@@ -7,14 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roomflow.contracts.scene import Pose, RoomShell, Scene, SceneObject, Tier, VentPatch
-from roomflow.errors import InputError
+from roomflow.core.contracts.scene import Pose, RoomShell, Scene, SceneObject, Tier, VentPatch
+from roomflow.core.errors import InputError
 from roomflow.evaluate.scoring import evaluate_scenes
 from roomflow.fit.pipeline import FitParams
 from roomflow.fit.synthetic import Corruption, instances_from_scene, room_cloud
-from roomflow.formats.cloud import make_cloud, save_cloud
-from roomflow.progress import Progress
-from roomflow.stages import StageContext, get_stage
+from roomflow.core.formats.cloud import make_cloud, save_cloud
+from roomflow.core.progress import Progress
+from roomflow.core.stages import StageContext, get_stage
 
 
 def _run(tmp_path: Path, truth: Scene, corruption: Corruption, **params):

@@ -4,8 +4,8 @@ in the table mask are not tables (the failure seen on the real tiny lift -> inst
 import numpy as np
 import pytest
 
-from roomflow import assets
-from roomflow.contracts.scene import Pose, ProceduralTable, RoomShell, SceneObject
+from roomflow.core import assets
+from roomflow.core.contracts.scene import Pose, ProceduralTable, RoomShell, SceneObject
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.instances_io import CategoryInstances
 from roomflow.fit.pipeline import FitParams, fit_scene

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from roomflow.contracts.scene import Tier
+from roomflow.core.contracts.scene import Tier
 from roomflow.fit.shell import ShellSettings, stair_run
 
 SETTINGS = ShellSettings()

@@ -8,10 +8,10 @@ import cv2
 import numpy as np
 import pytest
 
-from roomflow.errors import InputError
+from roomflow.core.errors import InputError
 from roomflow.ingest.sharpness import pick_sharpest, sample_windows, sharpness
-from roomflow.progress import Progress
-from roomflow.stages import StageContext, get_stage
+from roomflow.core.progress import Progress
+from roomflow.core.stages import StageContext, get_stage
 
 
 def run_ingest(inputs: dict, work: Path, **params) -> dict:

@@ -9,10 +9,10 @@ import pytest
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from roomflow.errors import InputError
-from roomflow.instance.components import attach_fragments, median_spacing, voxel_components
+from roomflow.core.errors import InputError
+from roomflow.core.geometry.components import attach_fragments, median_spacing, voxel_components
 from roomflow.instance.stage import InstanceParams, instance
-from roomflow.lift.boxscene import chair, stage_context
+from roomflow.testing.boxscene import chair, stage_context
 
 
 def _reference_components(points: np.ndarray, voxel: float) -> np.ndarray:

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from roomflow.formats.masks import MaskIndex, ViewMasks, write_index, write_view_masks
-from roomflow.geometry.rig import RigParams, truth_camera_set
+from roomflow.core.formats.masks import MaskIndex, ViewMasks, write_index, write_view_masks
+from roomflow.core.geometry.rig import RigParams, truth_camera_set
 from roomflow.lift.planar import lift_on_ceiling
 
 ROOM = (3.0, 3.5, 2.6)

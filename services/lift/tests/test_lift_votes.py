@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from roomflow.contracts.cameras import CameraSet
-from roomflow.contracts.loading import load_model
-from roomflow.errors import InputError
-from roomflow.formats.cloud import make_cloud, open_cloud, save_cloud, xyz_of
-from roomflow.formats.masks import read_index
-from roomflow.lift.boxscene import build_case, stage_context
+from roomflow.core.contracts.cameras import CameraSet
+from roomflow.core.contracts.loading import load_model
+from roomflow.core.errors import InputError
+from roomflow.core.formats.cloud import make_cloud, open_cloud, save_cloud, xyz_of
+from roomflow.core.formats.masks import read_index
+from roomflow.testing.boxscene import build_case, stage_context
 from roomflow.lift.evaluation import point_truth, precision_recall
 from roomflow.lift.lifting import _band_keep
 from roomflow.lift.projection import ViewProjector
@@ -81,7 +81,7 @@ def test_votes_count_views_whose_masks_hold_the_point(case, tmp_path):
     cameras = load_model(CameraSet, case.cameras)
     xyz = xyz_of(open_cloud(case.cloud))
     probe = np.random.default_rng(0).choice(np.flatnonzero(case.truth_of("chair")), 50, replace=False)
-    from roomflow.formats.masks import read_view_labels
+    from roomflow.core.formats.masks import read_view_labels
 
     expected = np.zeros(len(probe), int)
     for view in cameras.views:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from roomflow.contracts.scene import MonitorPoint, VentPatch
-from roomflow.errors import InputError
+from roomflow.core.contracts.scene import MonitorPoint, VentPatch
+from roomflow.core.errors import InputError
 from roomflow.mesh.build import PRESETS, build_case
 from roomflow.mesh.checkmesh import parse_check_mesh
 from roomflow.mesh.dicts import vent_topo_set_dict
@@ -31,7 +31,7 @@ def test_open_mesh_error_names_the_object():
 
 
 def test_non_watertight_object_fails_before_meshing(tmp_path, monkeypatch):
-    import roomflow.assets as assets
+    import roomflow.core.assets as assets
 
     original = assets.scene_meshes
 
@@ -77,7 +77,7 @@ def test_patch_off_the_ceiling_is_a_scene_error():
 
 def test_air_point_is_outside_solids_and_inside_the_room():
     scene = tiny_room_scene(tiered=True)
-    from roomflow.assets import scene_meshes
+    from roomflow.core.assets import scene_meshes
 
     solids = list(scene_meshes(scene, "occupants").values()) + [tier_blocks(scene, 0.1)]
     point = np.array(find_air_point(scene, solids, 0.1))

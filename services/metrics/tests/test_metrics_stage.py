@@ -5,14 +5,14 @@ import math
 
 import pytest
 
-from roomflow.contracts.job import StageJob
-from roomflow.errors import InputError
-from roomflow.execute import execute_job
+from roomflow.core.contracts.job import StageJob
+from roomflow.core.errors import InputError
+from roomflow.core.execute import execute_job
 from roomflow.metrics.compute import configuration_metrics
-from roomflow.metrics.model import MetricsReport
+from roomflow.core.contracts.metrics import MetricsReport
 from roomflow.metrics.results_folder import load_results
 from roomflow.metrics.synthetic_results import write_results_folder
-from roomflow.store import open_store
+from roomflow.core.store import open_store
 
 
 def test_consistent_fixture_closes_and_well_mixed_figures(tmp_path):

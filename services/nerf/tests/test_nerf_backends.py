@@ -10,16 +10,16 @@ import cv2
 import numpy as np
 import pytest
 
-from roomflow.contracts.capture import CaptureManifest, FrameRecord
-from roomflow.errors import BackendUnavailable, InputError
-from roomflow.formats.cloud import open_cloud, xyz_of
-from roomflow.geometry.equirect import equirect_rays
-from roomflow.geometry.rig import RigParams, truth_camera_set
+from roomflow.core.contracts.capture import CaptureManifest, FrameRecord
+from roomflow.core.errors import BackendUnavailable, InputError
+from roomflow.core.formats.cloud import open_cloud, xyz_of
+from roomflow.core.geometry.equirect import equirect_rays
+from roomflow.core.geometry.rig import RigParams, truth_camera_set
 from roomflow.nerf.fusion import VoxelVotes
 from roomflow.nerf.nerfstudio_backend import crop_box, read_export, run_nerfstudio, write_transforms
 from roomflow.nerf.stereo import StereoParams, candidate_pairs, pair_depth, rectify_pair
-from roomflow.progress import Progress
-from roomflow.stages import StageContext, get_stage
+from roomflow.core.progress import Progress
+from roomflow.core.stages import StageContext, get_stage
 
 BOX = np.array([4.0, 3.0, 2.5])
 

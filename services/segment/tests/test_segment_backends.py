@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roomflow.contracts.cameras import CameraSet
-from roomflow.contracts.loading import load_model
-from roomflow.errors import BackendUnavailable, InputError
-from roomflow.formats.masks import read_index, read_view_labels
-from roomflow.lift.boxscene import CATEGORY_COLOURS, build_case, stage_context, write_views
+from roomflow.core.contracts.cameras import CameraSet
+from roomflow.core.contracts.loading import load_model
+from roomflow.core.errors import BackendUnavailable, InputError
+from roomflow.core.formats.masks import read_index, read_view_labels
+from roomflow.testing.boxscene import CATEGORY_COLOURS, build_case, stage_context, write_views
 from roomflow.segment.oracle import CorruptionParams, OracleSegmenter
 from roomflow.segment.stage import SegmentParams, segment
 

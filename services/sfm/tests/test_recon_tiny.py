@@ -8,9 +8,9 @@ import cv2
 import numpy as np
 import pytest
 
-from roomflow.errors import InputError
-from roomflow.progress import Progress
-from roomflow.stages import StageContext, get_stage
+from roomflow.core.errors import InputError
+from roomflow.core.progress import Progress
+from roomflow.core.stages import StageContext, get_stage
 
 
 def run_stage(name: str, inputs: dict, work: Path, **params) -> dict:

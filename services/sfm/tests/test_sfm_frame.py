@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from roomflow.geometry.rig import RigParams, truth_camera_set
+from roomflow.core.geometry.rig import RigParams, truth_camera_set
 from roomflow.sfm.levelling import level
 from roomflow.sfm.markers import marker_scales, refine_corners, triangulate
-from roomflow.sfm.quality import umeyama
-from roomflow.sfm.similarity import transform_cameras, transform_points
+from roomflow.core.geometry.camera_truth import umeyama
+from roomflow.core.geometry.similarity import transform_cameras, transform_points
 
 
 def box_room_points(rng, size=(5.0, 4.0, 2.8), count=6000):

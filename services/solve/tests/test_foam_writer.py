@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from roomflow.solve.foam import (FoamRunError, InletPatch, PatchGroups, boundary_fields, box_block_mesh_dict,
+from roomflow.core.foam import (FoamRunError, InletPatch, PatchGroups, boundary_fields, box_block_mesh_dict,
                                  control_dict, foam_text, relaxation_keys_matching, run_foam_app,
                                  scalar_fv_solution, set_patch_entry, steady_fv_solution, write_foam_file)
 
@@ -100,7 +100,7 @@ def test_run_foam_app_detects_nan_residual(tmp_path, monkeypatch):
 @pytest.mark.parametrize("model", ["kEpsilon", "realizableKE", "kOmegaSST"])
 def test_every_turbulence_model_runs_in_simplefoam(tmp_path, model):
     """A 4x4x4 box with a ceiling inlet and outlet runs 3 SIMPLE iterations with each model."""
-    from roomflow.solve.foam import PhysicsParams, write_steady_case
+    from roomflow.core.foam import PhysicsParams, write_steady_case
 
     faces = {key: ("walls", "wall") for key in ("xmin", "xmax", "ymin", "ymax", "zmin")}
     faces["zmax"] = ("ceiling", "wall")

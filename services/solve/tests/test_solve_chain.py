@@ -12,8 +12,8 @@ import pytest
 
 from roomflow.mesh.build import PRESETS, build_case
 from roomflow.mesh.sample_scenes import tiny_room_scene
-from roomflow.solve.foam import relaxation_keys_matching
-from roomflow.progress import Progress
+from roomflow.core.foam import relaxation_keys_matching
+from roomflow.core.progress import Progress
 from roomflow.solve.pipeline import SolveParams, solve_case
 
 pytestmark = pytest.mark.slow
@@ -41,7 +41,7 @@ def _csv(path: Path) -> tuple[list[str], np.ndarray]:
 def test_mesh_is_checked_small_and_has_the_air_volume(solved):
     scene, info, report, _, root, _ = solved
     assert report.ok and report.cells < 20_000
-    solids = sum(abs(m.volume) for m in __import__("roomflow.assets", fromlist=["x"]).scene_meshes(scene, "occupants").values())
+    solids = sum(abs(m.volume) for m in __import__("roomflow.core.assets", fromlist=["x"]).scene_meshes(scene, "occupants").values())
     # snapped air volume = shell minus the solids, to within the coarse surface resolution
     assert report.total_volume_m3 == pytest.approx(scene.shell.volume - solids, rel=0.02)
     assert report.total_volume_m3 < scene.shell.volume - 0.5 * solids

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from roomflow.mesh.sample_scenes import tiny_room_scene
-from roomflow.runner import PipelineSpec, Step, run_pipeline
-from roomflow.store.folder import FolderStore
+from roomflow.core.runner import PipelineSpec, Step, run_pipeline
+from roomflow.core.store.folder import FolderStore
 
 pytestmark = pytest.mark.slow
 

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from roomflow.metrics.compute import configuration_metrics, what_if_table
-from roomflow.metrics.model import MetricsReport
+from roomflow.core.contracts.metrics import MetricsReport
 from roomflow.metrics.results_folder import load_results
 from roomflow.metrics.synthetic_results import write_results_folder
 from roomflow.solve.validate_turbulence import t50_spreads, turbulence_sensitivity

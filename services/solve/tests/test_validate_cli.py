@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from roomflow.cli import build_parser, main
+from roomflow.core.cli import build_parser, main
 
 
 def test_validate_commands_parse():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from roomflow import assets
-from roomflow.contracts.scene import Occupant, Pose, ProceduralTable, RoomShell, Scene, SceneObject
+from roomflow.core import assets
+from roomflow.core.contracts.scene import Occupant, Pose, ProceduralTable, RoomShell, Scene, SceneObject
 
 
 @pytest.mark.parametrize("template_id", assets.TEMPLATE_IDS)

@@ -4,7 +4,7 @@ import json
 
 import yaml
 
-from roomflow.cli import main
+from roomflow.core.cli import main
 from roomflow.synth.spec import preset_spec
 
 

@@ -7,13 +7,13 @@ import cv2
 import numpy as np
 import pytest
 
-from roomflow import assets
-from roomflow.contracts.capture import CaptureManifest
-from roomflow.contracts.scene import Scene
-from roomflow.geometry.equirect import equirect_rays
-from roomflow.geometry.rig import RigParams, cut_frame, rig_camera_views
-from roomflow.progress import Progress
-from roomflow.stages import StageContext, get_stage
+from roomflow.core import assets
+from roomflow.core.contracts.capture import CaptureManifest
+from roomflow.core.contracts.scene import Scene
+from roomflow.core.geometry.equirect import equirect_rays
+from roomflow.core.geometry.rig import RigParams, cut_frame, rig_camera_views
+from roomflow.core.progress import Progress
+from roomflow.core.stages import StageContext, get_stage
 from roomflow.synth.capture import render_capture
 from roomflow.synth.layout import build_room
 from roomflow.synth.path import upright_world_from_pano

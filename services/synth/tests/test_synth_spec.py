@@ -6,7 +6,7 @@ from collections import Counter
 import pytest
 import yaml
 
-from roomflow.errors import InputError
+from roomflow.core.errors import InputError
 from roomflow.synth.layout import build_room, rectangles_overlap, footprint
 from roomflow.synth.spec import load_spec, parse_spec, preset_spec
 

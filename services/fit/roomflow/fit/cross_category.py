@@ -1,0 +1,40 @@
+"""Chair fragments that are a fitted table seen through a chair mask (room frame, metres).
+
+A chair fragment mostly lying on a confidently fitted table's surface (top slab or legs: a table leg
+or top labelled chair) is that table, and is dropped before ICP. A chair tucked under a table is
+not: its seat lies below the top and its backrest outside the top's rectangle.
+
+(A backrest-only chair's facing is NOT taken from the table beside it: in a classroom grid the
+backrest lies nearer to the table behind it than to its own.)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from roomflow.core.contracts.scene import Pose
+from roomflow.fit.chair_fit import Placement
+
+
+def table_surface_tree(tables: list[Placement], spacing_m: float = 0.01) -> cKDTree | None:
+    """KD-tree of points every ~``spacing_m`` on the confident tables' procedural meshes, or None."""
+    from roomflow.core.assets import procedural_table_mesh, sample_surface_points
+
+    rng = np.random.default_rng(0)
+    samples = []
+    for table in tables:
+        if table.procedural is None or "low_confidence" in table.flags:
+            continue
+        mesh = procedural_table_mesh(table.procedural)
+        mesh.apply_transform(Pose(position=table.position, yaw_deg=table.yaw_deg).to_matrix())
+        samples.append(sample_surface_points(mesh, spacing_m, rng)[0])
+    return cKDTree(np.concatenate(samples)) if samples else None
+
+
+def share_on_tables(points: np.ndarray, tree: cKDTree | None, distance_m: float) -> float:
+    """Fraction of ``points`` within ``distance_m`` of a table surface (0 without tables)."""
+    if tree is None or not len(points):
+        return 0.0
+    distances, _ = tree.query(points, distance_upper_bound=distance_m)
+    return float(np.mean(np.isfinite(distances)))

@@ -1,0 +1,300 @@
+"""The fit pipeline: instances + room cloud -> Scene (METHOD.md steps 8-11 and 13, and past them).
+
+Order per furniture category: drop points on the floor under them and on the walls (structure in a
+mask), re-split what they joined -> heal (link fragments, merge small ones, pair small ones) -> merge
+tier duplicates -> size classes (drop undersized, split oversized) -> drop flat pieces whose top stays
+near the floor (floor patches in a mask) -> fit (tables first, procedural; then chairs, templates by
+ICP, dropping chair fragments that lie on a fitted table) -> overlap pass on real IoU. Vents become
+ceiling patches, people occupants, and the shell and monitor points come from the room cloud. Every
+step's counts and time go to the summary.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from roomflow.core.contracts.scene import (MonitorPoint, Occupant, Pose, Provenance, RoomShell, Scene, SceneObject)
+from roomflow.core.errors import InputError
+from roomflow.fit.chair_fit import ChairFitSettings, Placement, facing_prior, fit_chair, neighbour_facing
+from roomflow.fit.cross_category import share_on_tables, table_surface_tree
+from roomflow.fit.duplicates import merge_tier_duplicates
+from roomflow.fit.fragments import Fragment
+from roomflow.fit.healing import fits_one_object, heal
+from roomflow.fit.instances_io import CategoryInstances
+from roomflow.fit.monitors import default_monitors
+from roomflow.fit.overlap import drop_overlaps
+from roomflow.fit.sizing import NominalSize, size_filter
+from roomflow.fit.shell import floor_heights
+from roomflow.fit.table_fit import TableFitSettings, fit_table, top_height
+from roomflow.fit.templates import template_info
+from roomflow.fit.vents import VentSettings, fit_vents
+
+log = logging.getLogger(__name__)
+
+KNOWN_CATEGORIES = ("chair", "table", "vent", "person")
+
+
+class FitParams(BaseModel):
+    """Fit stage parameters (metres, degrees). METHOD.md's room-height-1 values scaled to a 2.9 m room."""
+
+    chair_templates: list[str] = Field(default=["chair-four-leg", "chair-sled"],
+                                       description="asset templates tried for every chair; best fitness wins")
+    table_nominal_size: tuple[float, float, float] = Field(default=(1.2, 0.6, 0.75),
+                                                           description="expected table extents x, y, z, m")
+    person_nominal_size: tuple[float, float, float] = Field(default=(0.5, 0.4, 1.3), description="m")
+    delta_gap_chair_m: float = Field(default=0.023, gt=0, description="healing gap for chairs, m")
+    delta_gap_table_m: float = Field(default=0.029, gt=0, description="healing gap for tables, m")
+    bridge_spacing_m: float | None = Field(default=None, gt=0,
+                                           description="bridge point spacing r, m (default: the instances' spacing)")
+    merge_radius_m: float = Field(default=0.10, ge=0, description="small fragments join an object this close, m")
+    merge_radius_table_m: float = Field(default=0.25, ge=0, description=(
+        "the same for tables, m: a sparse top (stereo on a plain surface) comes as strips up to ~20 cm "
+        "apart; a neighbouring table never joins (the union must still fit one table)"))
+    undersized_ratio: float = Field(default=0.5, gt=0, lt=1, description="below this x nominal: false positive")
+    oversize_ratio: float = Field(default=1.5, gt=1, description=">= this x nominal along an axis: split")
+    min_points: int = Field(default=30, ge=1, description="fewer points: false positive")
+    thin_ratio: dict[str, float] = Field(default={"chair": 0.0, "table": 0.3},
+                                         description="per category: footprint short side under this x nominal is "
+                                                     "no object (0 for chairs: a lone backrest above a table is one)")
+    strip_floor_m: dict[str, float] = Field(default={"table": 0.05, "chair": 0.015},
+                                            description="per category: drop points this close above the floor "
+                                                        "(floor seen through a mask), m")
+    strip_wall_m: float = Field(default=0.03, ge=0, description="furniture points this close to a wall are "
+                                                                "structure seen through a mask, dropped, m")
+    min_top_ratio: dict[str, float] = Field(default={"chair": 0.4, "table": 0.5},
+                                            description="per category: an object's top must reach this x nominal "
+                                                        "height above its floor (else a floor patch, dropped)")
+    merge_tier_duplicates: bool = Field(default=True, description="merge stacked seat/back parts (tiers)")
+    duplicate_max_gap_m: float = Field(default=0.25, gt=0, description="m")
+    max_iterations: int = Field(default=500, ge=1, description="K_icp, ICP iterations per start")
+    voxel_m: float = Field(default=0.01, gt=0, description="ICP target voxel, m (>= point spacing)")
+    fit_distance_m: float | None = Field(default=None, gt=0,
+                                         description="ICP correspondence / inlier distance, m (default 3 x voxel)")
+    tau_fit_chair: float = Field(default=0.05, ge=0, le=1, description="chairs below this fitness: low_confidence")
+    tau_fit_table: float = Field(default=0.3, ge=0, le=1, description="tables below this fitness: low_confidence")
+    on_table_distance_m: float = Field(default=0.03, gt=0, description="a chair point this close to a fitted "
+                                                                       "table's surface lies on the table, m")
+    on_table_share: float = Field(default=0.5, gt=0, le=1, description="chair fragments with this share of "
+                                                                       "points on a table are the table: dropped")
+    iou_threshold: float = Field(default=0.3, gt=0, le=1, description="overlap pass: real 3-D IoU")
+    exhaust_aspect_ratio: float = Field(default=1.5, gt=1,
+                                        description="vent long/short side >= this: exhaust, else supply")
+    monitor_height_m: float = Field(default=1.1, gt=0, description="monitor height above the local floor, m")
+    keep_unconfirmed: list[str] = Field(default=["table"], description=(
+        "categories whose objects from recovered points are kept (flagged low_confidence, for review) "
+        "when their fit is not confident: a table-sized fragment at table height is a table even when "
+        "its sparse top fits poorly; elsewhere such objects are dropped"))
+    recover_dropped: bool = Field(default=True, description="re-use points the instance stage dropped (label -1) "
+                                                           "as fragments for healing and size classes")
+    ignore_categories: list[str] = Field(default_factory=list, description="instance categories to skip")
+    write_stl: bool = Field(default=False, description="also write one STL per object + furniture.stl")
+
+
+@dataclass
+class FitReport:
+    """Counts and timings of a fit run (goes into summary.json)."""
+
+    steps: dict[str, dict] = field(default_factory=dict)
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+
+def _floor_for(fragment: Fragment, shell: RoomShell) -> float:
+    """Floor level (m) an object stands on: of the floor levels under its points (a tier only where it
+    spans them), the highest one below its lowest points (+5 cm)."""
+    levels = np.unique(floor_heights(shell, fragment.points[:, :2]))
+    low = float(np.quantile(fragment.points[:, 2], 0.01))
+    candidates = levels[levels <= low + 0.05]
+    return float(candidates.max()) if len(candidates) else float(levels.min())
+
+
+def _without_structure(fragment: Fragment, shell: RoomShell, floor_clearance_m: float, wall_clearance_m: float,
+                       voxel_m: float, nominal: NominalSize) -> list[Fragment]:
+    """The fragment without points on the floor (within ``floor_clearance_m`` above the floor under them)
+    or walls (within ``wall_clearance_m``); a fragment larger than one object is then cut into its
+    26-connected voxel components (roomflow.core.geometry.components), so objects joined only through
+    floor or wall bleed part (one-object fragments stay whole: their thin parts may not touch)."""
+    points = fragment.points
+    lx, ly, _ = shell.size
+    keep = points[:, 2] >= floor_heights(shell, points[:, :2]) + floor_clearance_m
+    if wall_clearance_m:
+        keep &= ((points[:, 0] > wall_clearance_m) & (points[:, 0] < lx - wall_clearance_m)
+                 & (points[:, 1] > wall_clearance_m) & (points[:, 1] < ly - wall_clearance_m))
+    if keep.all():
+        return [fragment]
+    if not keep.any():
+        return []
+    from roomflow.core.geometry.components import voxel_components
+
+    points, colors = points[keep], fragment.colors[keep]
+    stripped = Fragment(points, colors, list(fragment.instance_ids), list(fragment.flags))
+    if fits_one_object(stripped, nominal, 1.25):
+        return [stripped]
+    labels = voxel_components(points, voxel_m)
+    return [Fragment(points[labels == k], colors[labels == k], list(fragment.instance_ids), list(fragment.flags))
+            for k in range(int(labels.max()) + 1)]
+
+
+def _top_above_floor(fragment: Fragment, shell: RoomShell, category: str) -> float:
+    """Height (m) of the object's top above its floor: a table's dense top level, else the 98th percentile."""
+    floor_z = _floor_for(fragment, shell)
+    if category == "table":
+        return top_height(fragment.points, floor_z) - floor_z
+    return float(np.quantile(fragment.points[:, 2], 0.98)) - floor_z
+
+
+def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, merge_radius: float,
+             params: FitParams, shell: RoomShell, report: FitReport, duplicates: bool) -> list[Fragment]:
+    spacing = params.bridge_spacing_m or instances.spacing_m or 0.005
+    started = time.perf_counter()
+    fragments = instances.fragments
+    strip = params.strip_floor_m.get(instances.category, 0.0)
+    if strip or params.strip_wall_m:
+        voxel = 2.5 * (instances.spacing_m or 0.008)
+        fragments = [part for f in fragments
+                     for part in _without_structure(f, shell, strip, params.strip_wall_m, voxel, nominal)]
+    healed = heal(fragments, nominal, gap, spacing, merge_radius)
+    healed_at = time.perf_counter()
+    merged_pairs = 0
+    if duplicates and params.merge_tier_duplicates:
+        healed, merged_pairs = merge_tier_duplicates(healed, nominal, lambda x, y: shell.floor_height_at(x, y),
+                                                     params.duplicate_max_gap_m)
+    kept, dropped = size_filter(healed, nominal, params.undersized_ratio, params.oversize_ratio, params.min_points,
+                                thin_ratio=params.thin_ratio.get(instances.category, 0.3))
+    ratio = params.min_top_ratio.get(instances.category, 0.0)
+    standing = [f for f in kept if _top_above_floor(f, shell, instances.category) >= ratio * nominal.height]
+    flat = len(kept) - len(standing)
+    kept = standing
+    report.timings_s[f"{instances.category}_healing"] = healed_at - started
+    report.timings_s[f"{instances.category}_sizing"] = time.perf_counter() - healed_at
+    report.steps[instances.category] = {
+        "instances_in": len(instances.fragments), "after_healing": len(healed) + merged_pairs,
+        "duplicates_merged": merged_pairs, "undersized_dropped": len(dropped), "flat_dropped": flat,
+        "split_segments": sum("split" in f.flags for f in kept), "objects": len(kept)}
+    return kept
+
+
+def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params: FitParams,
+              progress=None, name: str = "") -> tuple[Scene, FitReport]:
+    """The Scene (with default configurations) and a report, from loaded instances and a fitted shell."""
+    report = FitReport()
+    unknown = sorted(set(instances) - set(KNOWN_CATEGORIES) - set(params.ignore_categories))
+    if unknown:
+        raise InputError(f"fit: no template or rule for instance categories {unknown}",
+                         hint=f"fit knows {', '.join(KNOWN_CATEGORIES)}; add the others to ignore_categories")
+    infos = [template_info(t) for t in params.chair_templates]
+    if not infos:
+        raise InputError("fit: chair_templates is empty", hint="name at least one chair template")
+    chair_nominal = NominalSize.from_extents(tuple(np.max([i.nominal_size for i in infos], axis=0)))
+    placements: list[Placement] = []
+    fit_distance = params.fit_distance_m or 3 * params.voxel_m
+    chair_settings = ChairFitSettings(voxel_m=params.voxel_m, fit_distance_m=fit_distance,
+                                      normal_radius_m=5 * params.voxel_m, max_iterations=params.max_iterations,
+                                      tau_fit=params.tau_fit_chair)
+    table_settings = TableFitSettings(voxel_m=params.voxel_m, fit_distance_m=fit_distance,
+                                      normal_radius_m=5 * params.voxel_m, max_iterations=params.max_iterations,
+                                      tau_fit=params.tau_fit_table)
+    chair_fragments = _prepare(instances["chair"], chair_nominal, params.delta_gap_chair_m, params.merge_radius_m,
+                               params, shell, report, duplicates=True) if "chair" in instances else []
+    tables = _prepare(instances["table"], NominalSize.from_extents(params.table_nominal_size),
+                      params.delta_gap_table_m, params.merge_radius_table_m, params, shell, report,
+                      duplicates=False) if "table" in instances else []
+    started = time.perf_counter()
+    table_items = progress.track(tables, desc="fitting tables") if progress is not None else tables
+    placements += [fit_table(fragment, _floor_for(fragment, shell), table_settings) for fragment in table_items]
+    surfaces = table_surface_tree(placements)
+    chairs = [f for f in chair_fragments  # not a table leg or top seen through a chair mask
+              if share_on_tables(f.points, surfaces, params.on_table_distance_m) < params.on_table_share]
+    report.steps["chair_on_table_dropped"] = len(chair_fragments) - len(chairs)
+    floors = [_floor_for(fragment, shell) for fragment in chairs]
+    priors = [facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band, chair_settings.prior_min_offset)
+              for f, z in zip(chairs, floors)]
+    # chairs that show their own facing first: the others borrow the yaws those fitted to (rows face one way)
+    items = sorted(zip(chairs, floors, priors), key=lambda item: item[2] is None)
+    items = progress.track(items, desc="fitting chairs") if progress is not None else items
+    clear: list[tuple[tuple[float, float], float]] = []
+    chair_started = time.perf_counter()
+    for fragment, floor_z, prior in items:
+        fallback = neighbour_facing(fragment.footprint.centre, clear) if prior is None else None
+        placement = fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings, fallback)
+        if prior is not None and "low_confidence" not in placement.flags:
+            clear.append((fragment.footprint.centre, placement.yaw_deg))
+        placements.append(placement)
+    chair_time = time.perf_counter() - chair_started
+    report.timings_s["fitting"] = time.perf_counter() - started
+    report.timings_s["per_chair"] = chair_time / len(chairs) if chairs else 0.0
+    unconfirmed = [p for p in placements if _unconfirmed(p, params)]
+    placements = [p for p in placements if not _unconfirmed(p, params)]
+    report.steps["recovered_unconfirmed_dropped"] = len(unconfirmed)
+    kept, overlapping = drop_overlaps(placements, params.iou_threshold)
+    report.steps["overlap"] = {"dropped": len(overlapping)}
+    objects = _objects(kept, shell)
+    patches = []
+    if "vent" in instances:
+        started = time.perf_counter()
+        patches, dropped = fit_vents(instances["vent"].fragments, shell.size[2], shell.size[:2],
+                                     VentSettings(exhaust_aspect_ratio=params.exhaust_aspect_ratio))
+        report.steps["vent"] = {"instances_in": len(instances["vent"].fragments), "patches": len(patches),
+                                "dropped": dropped}
+        report.timings_s["vents"] = time.perf_counter() - started
+    occupants = _occupants(instances.get("person"), objects, params, report)
+    monitors: list[MonitorPoint] = default_monitors(shell, kept, params.monitor_height_m)
+    scene = Scene(name=name, shell=shell, patches=patches, objects=objects, occupants=occupants, monitors=monitors,
+                  metadata={"fit": {"chair_templates": params.chair_templates}})
+    return scene.with_default_configurations(), report
+
+
+def _unconfirmed(placement: Placement, params: FitParams) -> bool:
+    """An object built from recovered points whose fit is not confident, in a category not kept for review."""
+    return ("recovered" in placement.flags and "low_confidence" in placement.flags
+            and placement.category not in params.keep_unconfirmed)
+
+
+def _objects(placements: list[Placement], shell: RoomShell) -> list[SceneObject]:
+    lx, ly, _ = shell.size
+    objects = []
+    counters: dict[str, int] = {}
+    for placement in sorted(placements, key=lambda p: (p.category, p.position[1], p.position[0])):
+        index = counters.get(placement.category, 0)
+        counters[placement.category] = index + 1
+        x = min(max(placement.position[0], 0.0), lx)
+        y = min(max(placement.position[1], 0.0), ly)
+        ids = placement.instance_ids
+        objects.append(SceneObject(
+            id=f"{placement.category}-{index:03d}", category=placement.category, template_id=placement.template_id,
+            procedural=placement.procedural, pose=Pose(position=(x, y, placement.position[2]),
+                                                        yaw_deg=round(placement.yaw_deg % 360.0, 3)),
+            size=placement.size, fitness=min(1.0, max(0.0, placement.fitness)), flags=placement.flags,
+            provenance=Provenance(source="fit", instance_id=ids[0] if ids else None, merged_instance_ids=ids[1:])))
+    return objects
+
+
+def _occupants(people: CategoryInstances | None, objects: list[SceneObject], params: FitParams,
+               report: FitReport) -> list[Occupant]:
+    """People: seated on the nearest chair within 0.4 m, else standing at their footprint centre."""
+    if people is None or not people.fragments:
+        return []
+    nominal = NominalSize.from_extents(params.person_nominal_size)
+    healed = heal(people.fragments, nominal, params.delta_gap_chair_m, 0.01, params.merge_radius_m)
+    kept, dropped = size_filter(healed, nominal, params.undersized_ratio, 3.0, params.min_points)
+    chairs = [o for o in objects if o.category == "chair"]
+    taken: set[str] = set()
+    occupants = []
+    for index, fragment in enumerate(kept):
+        cx, cy = fragment.footprint.centre
+        nearest = min(chairs, key=lambda c: math.dist(c.pose.position[:2], (cx, cy)), default=None)
+        if nearest is not None and nearest.id not in taken and math.dist(nearest.pose.position[:2], (cx, cy)) < 0.4:
+            taken.add(nearest.id)
+            occupants.append(Occupant(id=f"person-{index:03d}", posture="seated", chair_id=nearest.id))
+        else:
+            floor_z = float(np.quantile(fragment.points[:, 2], 0.01))
+            occupants.append(Occupant(id=f"person-{index:03d}", posture="standing",
+                                      pose=Pose(position=(cx, cy, max(floor_z, 0.0)), yaw_deg=0.0)))
+    report.steps["person"] = {"instances_in": len(people.fragments), "occupants": len(occupants),
+                              "undersized_dropped": len(dropped)}
+    return occupants

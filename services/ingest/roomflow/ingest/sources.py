@@ -1,0 +1,104 @@
+"""Where the equirect frames of an ingest input come from: a capture folder, a video, or images."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, CaptureManifest
+from roomflow.core.errors import InputError
+
+VIDEO_SUFFIXES = {".mp4", ".mov", ".mkv", ".avi", ".m4v", ".webm"}
+IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png"}
+
+
+@dataclass
+class FrameSource:
+    """Frames addressed by position 0..count-1, each with its source index and optional time (s)."""
+
+    kind: str  # capture | video | images
+    indices: list[int]
+    times: list[float | None]
+    images: list[Path] | None = None  # image files (capture/images kinds)
+    video: Path | None = None
+
+    @property
+    def count(self) -> int:
+        return len(self.indices)
+
+    def read(self, positions: set[int]) -> Iterator[tuple[int, np.ndarray]]:
+        """Yield (position, BGR image) for the wanted positions, in order (video: one sequential pass)."""
+        if self.images is not None:
+            for position in sorted(positions):
+                image = cv2.imread(str(self.images[position]), cv2.IMREAD_COLOR)
+                if image is None:
+                    raise InputError(f"cannot read frame image {self.images[position]}",
+                                     hint="frames must be JPEG or PNG equirect images")
+                yield position, image
+            return
+        capture = cv2.VideoCapture(str(self.video))
+        try:
+            last = max(positions) if positions else -1
+            for position in range(last + 1):
+                if position not in positions:
+                    if not capture.grab():
+                        break
+                    continue
+                ok, image = capture.read()
+                if not ok:
+                    break
+                yield position, image
+        finally:
+            capture.release()
+
+
+def _video_source(path: Path) -> FrameSource:
+    capture = cv2.VideoCapture(str(path))
+    try:
+        ok, first = capture.read() if capture.isOpened() else (False, None)
+        if not ok or first is None:
+            raise InputError(f"cannot decode the video {path}",
+                             hint="give an H.264/H.265 MP4 of equirect frames (check it with `ffprobe`)")
+        fps = capture.get(cv2.CAP_PROP_FPS) or 30.0
+        count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+    finally:
+        capture.release()
+    if count <= 0:  # some containers do not state the count: count by grabbing
+        capture = cv2.VideoCapture(str(path))
+        count = 0
+        while capture.grab():
+            count += 1
+        capture.release()
+    return FrameSource("video", list(range(count)), [i / fps for i in range(count)], video=path)
+
+
+def open_source(folder: Path) -> FrameSource:
+    """The frames of an ingest input: capture.json frames, else a video file, else image files."""
+    folder = Path(folder)
+    if folder.is_file() and folder.suffix.lower() in VIDEO_SUFFIXES:
+        return _video_source(folder)
+    if not folder.is_dir():
+        raise InputError(f"{folder}: not a capture folder or a video", hint="give a folder or an .mp4 file")
+    manifest_path = folder / CAPTURE_MANIFEST_NAME
+    if manifest_path.is_file():
+        manifest = CaptureManifest.model_validate_json(manifest_path.read_text())
+        images = [folder / record.image for record in manifest.frames]
+        if manifest.frames and all(path.is_file() for path in images):
+            return FrameSource("capture", [r.index for r in manifest.frames], [r.time_s for r in manifest.frames],
+                               images=images)
+        if manifest.video and (folder / manifest.video).is_file():
+            return _video_source(folder / manifest.video)
+        raise InputError(f"{manifest_path}: its frame images and its video are missing",
+                         hint="the capture folder must hold frames/*.jpg or the video it lists")
+    videos = sorted(p for p in folder.iterdir() if p.suffix.lower() in VIDEO_SUFFIXES)
+    if videos:
+        return _video_source(videos[0])
+    images = sorted(p for p in folder.rglob("*") if p.suffix.lower() in IMAGE_SUFFIXES)
+    if not images:
+        raise InputError(f"{folder}: no capture.json, video or equirect images found",
+                         hint="give a capture folder, a folder with a 360 MP4, or a folder of equirect JPEGs")
+    return FrameSource("images", list(range(len(images))), [None] * len(images), images=images)

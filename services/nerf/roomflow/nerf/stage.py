@@ -1,0 +1,118 @@
+"""nerf: the dense-cloud stage, backends stereo (CPU) | nerfstudio (GPU) | oracle (synthetic truth)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from roomflow.core.contracts.cameras import CameraSet
+from roomflow.core.errors import InputError
+from roomflow.core.formats.cloud import CloudWriter, make_cloud, open_cloud, write_ply, xyz_of
+from roomflow.nerf.nerfstudio_backend import NerfstudioParams, crop_box, run_nerfstudio
+from roomflow.nerf.oracle_cloud import OracleParams, oracle_chunks
+from roomflow.nerf.stereo import StereoParams, dense_stereo
+from roomflow.sfm.stage import load_capture
+from roomflow.core.stages import StageContext, stage
+
+
+class NerfParams(BaseModel):
+    backend: Literal["stereo", "nerfstudio", "oracle"] = Field(default="stereo", description=(
+        "stereo: SGBM + TSDF on CPU; nerfstudio: nerfacto on a GPU; oracle: truth depth of a synthetic capture"))
+    stereo: StereoParams = Field(default_factory=StereoParams)
+    nerfstudio: NerfstudioParams = Field(default_factory=NerfstudioParams)
+    oracle: OracleParams = Field(default_factory=OracleParams)
+    export_ply: bool = Field(default=False, description="also write cloud.ply (for people)")
+    quality_points: int = Field(default=200_000, ge=1000, description="points sampled for the truth distance")
+
+
+def load_cameras(path: Path) -> CameraSet:
+    try:
+        return CameraSet.model_validate_json(Path(path).read_text())
+    except (OSError, ValueError) as error:
+        raise InputError(f"{path}: not a camera set: {error}", hint="give the `cameras` output of sfm") from None
+
+
+@stage("nerf", version="1", params=NerfParams,
+       inputs={"cameras": "CameraSet JSON (room frame)", "views": "folder of the view JPEGs",
+               "sparse": "sparse SfM points (cloud .npy)", "capture": "synthetic capture (oracle, truth report)"},
+       optional_inputs=("views", "sparse", "capture"), resources="cpu",
+       outputs={"cloud": "dense cloud, roomflow .npy, room frame, m", "report": "JSON quality report",
+                "ply": "binary PLY of the cloud (only with export_ply)"})
+def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
+    """Dense coloured point cloud of the room (room frame, metres)."""
+    cameras = load_cameras(ctx.inputs["cameras"])
+    capture_dir = ctx.inputs.get("capture")
+    capture = load_capture(capture_dir)
+    report: dict = {"backend": params.backend}
+    if params.backend == "oracle":
+        if capture is None:
+            raise InputError("nerf backend 'oracle' needs the synthetic capture as input `capture`",
+                             hint="pass --in capture=<capture folder>, or use backend stereo")
+        frames = {v.frame_index for v in cameras.views if v.frame_index is not None} or None
+        chunks: Iterator = oracle_chunks(capture, Path(capture_dir), frames, params.oracle)
+    else:
+        for name in ("views", "sparse"):
+            if name not in ctx.inputs:
+                raise InputError(f"nerf backend {params.backend!r} needs input `{name}` (from sfm)")
+        sparse = xyz_of(open_cloud(ctx.inputs["sparse"])).astype(np.float64)
+        if params.backend == "stereo":
+            chunks, pair_report = dense_stereo(cameras, Path(ctx.inputs["views"]), sparse, params.stereo,
+                                               track=ctx.progress.track)
+            report["stereo"] = pair_report
+            if pair_report["accepted"] == 0:
+                raise InputError(f"no stereo pair passed the sparse-point check ({pair_report})",
+                                 hint="the frames may be too close or too far apart; check the sfm report")
+        else:
+            points, colors = run_nerfstudio(cameras, Path(ctx.inputs["views"]), ctx.work_dir / "nerfstudio",
+                                            params.nerfstudio)
+            low, high = np.percentile(sparse, 1, axis=0), np.percentile(sparse, 99, axis=0)
+            keep = crop_box(points, low, high, params.nerfstudio.crop_margin_m)
+            report["nerfstudio"] = {"exported": len(points), "kept_after_crop": int(keep.sum())}
+            chunks = iter([(points[keep].astype(np.float32), colors[keep])])
+    path = ctx.output_path("cloud.npy")
+    with CloudWriter(path) as writer:
+        for xyz, rgb in chunks:
+            writer.append(make_cloud(xyz, rgb))
+        count = writer.count
+    if count == 0:
+        path.unlink(missing_ok=True)
+        raise InputError(f"nerf backend {params.backend!r} produced no points")
+    report["points"] = count
+    cloud = open_cloud(path)
+    if capture is not None:
+        report["truth"] = truth_report(cloud, cameras, capture, Path(capture_dir), params.quality_points)
+    outputs = {"cloud": path}
+    if params.export_ply:
+        outputs["ply"] = write_ply(ctx.output_path("cloud.ply"), cloud)
+    report_path = ctx.output_path("report.json")
+    report_path.write_text(json.dumps(report, indent=1))
+    outputs["report"] = report_path
+    ctx.figures.update(points=count, **{f"truth_{k}": v for k, v in report.get("truth", {}).get("fitted", {}).items()})
+    return outputs
+
+
+def truth_report(cloud: np.ndarray, cameras: CameraSet, capture, capture_dir: Path, sample: int) -> dict:
+    """Distance from the cloud to the truth surface: in the room frame as is ('raw'), and after the
+    camera-centre similarity fit ('fitted', isolating the dense step from the SfM error)."""
+    from roomflow.nerf.truth_distance import distance_figures, truth_scene
+    from roomflow.core.geometry.camera_truth import fit_to_truth
+    from roomflow.core.geometry.similarity import transform_points
+
+    scene = truth_scene(capture, capture_dir)
+    if scene is None:
+        return {}
+    rng = np.random.default_rng(0)
+    chosen = np.sort(rng.choice(len(cloud), size=min(sample, len(cloud)), replace=False))
+    points = xyz_of(cloud[chosen]).astype(np.float64)
+    result = {"raw": distance_figures(scene, points)}
+    fit = fit_to_truth(cameras, capture)
+    if fit is not None:
+        result["fitted"] = distance_figures(scene, transform_points(points, np.asarray(fit["truth_from_estimate"])))
+    else:
+        result["fitted"] = result["raw"]
+    return result

@@ -1,0 +1,211 @@
+"""The `stereo` dense backend (CPU): SGBM on rectified view pairs of neighbouring panoramas, fused by TSDF.
+
+A pair is view k of frame i and view k of a later frame j (same viewing direction, baseline from
+the camera motion). Pairs are rectified with the SfM poses (a shared rotation with x along the
+baseline, cv2.initUndistortRectifyMap; cv2.stereoRectify's alpha scaling degenerates for the large
+rotations between 100-degree views), matched with
+cv2.StereoSGBM, and accepted only when their depth agrees with the sparse SfM points they see;
+accepted depth maps are fused by voxel voting (roomflow.nerf.fusion: kept where >= min_maps depth maps agree).
+Inside this module pixel coordinates follow OpenCV (top-left pixel centre at 0, 0).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, Field
+
+from roomflow.core.contracts.cameras import CameraSet, CameraView
+
+log = logging.getLogger("roomflow.nerf.stereo")
+
+
+class StereoParams(BaseModel):
+    neighbours: int = Field(default=3, ge=1, description="pair each frame with the next N frames")
+    min_baseline_m: float = Field(default=0.1, gt=0, description="shortest pair baseline, m")
+    max_baseline_m: float = Field(default=1.5, gt=0, description="longest pair baseline, m")
+    min_side_angle_deg: float = Field(default=60.0, ge=0, le=90, description=(
+        "least angle between the baseline and the mean optical axis (rectification turns a view by 90 minus it)"))
+    block_size: int = Field(default=5, ge=1, description="SGBM block size, px (odd)")
+    max_disparities: int = Field(default=256, ge=16, description="cap on SGBM numDisparities, px")
+    uniqueness: int = Field(default=10, ge=0, description="SGBM uniqueness ratio, %")
+    min_depth_m: float = Field(default=0.3, gt=0)
+    max_depth_m: float = Field(default=12.0, gt=0)
+    check_tolerance: float = Field(default=0.03, gt=0, description="relative depth error a sparse point may have")
+    min_checks: int = Field(default=10, ge=1, description="sparse points a pair must see to be judged")
+    min_agree_share: float = Field(default=0.7, ge=0, le=1, description="share of sparse points within tolerance")
+    voxel_m: float = Field(default=0.01, gt=0, description="fusion voxel edge, m")
+    min_maps: int = Field(default=2, ge=1, description="depth maps that must agree on a voxel to keep it")
+    pixel_stride: int = Field(default=1, ge=1, description="use every Nth depth pixel in u and v")
+
+
+@dataclass
+class RectifiedDepth:
+    """Depth (m, 0 = none) and colour of the left rectified view; world->camera extrinsic and K (OpenCV px)."""
+
+    depth: np.ndarray
+    color: np.ndarray  # RGB uint8
+    K: np.ndarray
+    extrinsic: np.ndarray  # 4x4 world -> rectified camera
+    pair: tuple[str, str]
+    agree_share: float
+    median_error: float
+    checks: int
+
+
+def opencv_K(view: CameraView) -> np.ndarray:
+    """K in OpenCV pixel convention (CameraView's pixel centres are at +0.5)."""
+    K = view.K.copy()
+    K[0, 2] -= 0.5
+    K[1, 2] -= 0.5
+    return K
+
+
+def candidate_pairs(cameras: CameraSet, params: StereoParams) -> list[tuple[CameraView, CameraView]]:
+    """(left, right) view pairs: same view slot, frames up to `neighbours` apart, a sideways baseline."""
+    by_frame: dict[int, dict[str, CameraView]] = {}
+    for view in cameras.views:
+        slot = view.name.rsplit("_", 1)[-1]
+        by_frame.setdefault(view.frame_index if view.frame_index is not None else -1, {})[slot] = view
+    frames = sorted(by_frame)
+    max_cosine = np.cos(np.deg2rad(params.min_side_angle_deg))
+    pairs = []
+    for position, frame in enumerate(frames):
+        for other in frames[position + 1: position + 1 + params.neighbours]:
+            for slot, a in by_frame[frame].items():
+                b = by_frame[other].get(slot)
+                if b is None:
+                    continue
+                baseline = b.centre - a.centre
+                length = float(np.linalg.norm(baseline))
+                if not params.min_baseline_m <= length <= params.max_baseline_m:
+                    continue
+                axis = a.R[2] + b.R[2]
+                if abs(baseline @ axis) / length / np.linalg.norm(axis) > max_cosine:
+                    continue  # mostly forward motion for this view
+                pairs.append((a, b))
+    return pairs
+
+
+def rectifying_rotation(left: CameraView, right: CameraView) -> np.ndarray:
+    """World -> rectified rotation (rows): x along the baseline left -> right, z nearest the mean optical axis."""
+    e1 = right.centre - left.centre
+    e1 /= np.linalg.norm(e1)
+    axis = left.R[2] + right.R[2]
+    e2 = np.cross(axis, e1)
+    e2 /= np.linalg.norm(e2)
+    return np.stack([e1, e2, np.cross(e1, e2)])
+
+
+def rectify_pair(left: CameraView, right: CameraView, left_image: np.ndarray, right_image: np.ndarray):
+    """Rectified images (same size and focal length as the views), the rectified K (OpenCV pixels)
+    and the world -> rectified rotation; both rectified cameras share it (Fusiello rectification)."""
+    rect = rectifying_rotation(left, right)
+    K = opencv_K(left)
+    K_rect = np.array([[K[0, 0], 0, (left.width - 1) / 2], [0, K[0, 0], (left.height - 1) / 2], [0, 0, 1.0]])
+    size = (left.width, left.height)
+    images = []
+    for view, image in ((left, left_image), (right, right_image)):
+        maps = cv2.initUndistortRectifyMap(opencv_K(view), np.zeros(5), rect @ view.R.T, K_rect, size, cv2.CV_32FC1)
+        images.append(cv2.remap(image, maps[0], maps[1], cv2.INTER_LINEAR))
+    return images[0], images[1], K_rect, rect
+
+
+def sparse_in_view(points: np.ndarray, extrinsic: np.ndarray, K: np.ndarray, width: int, height: int):
+    """(pixel columns, rows, depths) of the world points that project inside the image in front."""
+    camera = points @ extrinsic[:3, :3].T + extrinsic[:3, 3]
+    front = camera[:, 2] > 1e-6
+    camera = camera[front]
+    uv = camera @ K.T
+    u, v = uv[:, 0] / uv[:, 2], uv[:, 1] / uv[:, 2]
+    inside = (u >= 0) & (v >= 0) & (u <= width - 1) & (v <= height - 1)
+    return np.rint(u[inside]).astype(int), np.rint(v[inside]).astype(int), camera[inside, 2]
+
+
+def pair_depth(left: CameraView, right: CameraView, views_dir: Path, sparse: np.ndarray,
+               params: StereoParams) -> RectifiedDepth | None:
+    """SGBM depth of one pair in the left rectified camera, or None when rejected (sparse check)."""
+    image_l = cv2.imread(str(views_dir / left.image), cv2.IMREAD_COLOR)
+    image_r = cv2.imread(str(views_dir / right.image), cv2.IMREAD_COLOR)
+    if image_l is None or image_r is None:
+        return None
+    rect_l, rect_r, K, rect = rectify_pair(left, right, image_l, image_r)
+    focal, baseline = K[0, 0], float(np.linalg.norm(right.centre - left.centre))
+    extrinsic = np.eye(4)
+    extrinsic[:3, :3] = rect
+    extrinsic[:3, 3] = -rect @ left.centre
+    width, height = left.width, left.height
+    u, v, z_sparse = sparse_in_view(sparse, extrinsic, K, width, height)
+    if len(z_sparse) < params.min_checks:
+        return None
+    near = max(params.min_depth_m, float(np.percentile(z_sparse, 2)) * 0.7)
+    disparities = int(np.ceil(min(focal * baseline / near, params.max_disparities, width / 2) / 16.0)) * 16
+    block = params.block_size | 1
+    matcher = cv2.StereoSGBM_create(minDisparity=0, numDisparities=max(16, disparities), blockSize=block,
+                                    P1=8 * 3 * block ** 2, P2=32 * 3 * block ** 2, disp12MaxDiff=1,
+                                    uniquenessRatio=params.uniqueness, speckleWindowSize=100, speckleRange=2,
+                                    mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)
+    disparity = matcher.compute(rect_l, rect_r).astype(np.float32) / 16.0
+    valid = disparity > 0.5
+    depth = np.zeros_like(disparity)
+    depth[valid] = focal * baseline / disparity[valid]
+    depth[(depth < params.min_depth_m) | (depth > params.max_depth_m)] = 0
+    measured = depth[v, u]
+    judged = measured > 0
+    if judged.sum() < params.min_checks:
+        return None
+    relative = np.abs(measured[judged] - z_sparse[judged]) / z_sparse[judged]
+    agree = float(np.mean(relative < params.check_tolerance))
+    result = RectifiedDepth(depth, cv2.cvtColor(rect_l, cv2.COLOR_BGR2RGB), K, extrinsic, (left.name, right.name),
+                            agree, float(np.median(relative)), int(judged.sum()))
+    return result
+
+
+def backproject(result: RectifiedDepth, stride: int) -> tuple[np.ndarray, np.ndarray]:
+    """World points (N,3) and RGB colours of the valid pixels of a rectified depth map (every stride-th)."""
+    depth = result.depth[::stride, ::stride]
+    rows, cols = np.nonzero(depth > 0)
+    z = depth[rows, cols]
+    u, v = cols * stride, rows * stride
+    K = result.K
+    camera = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
+    rotation, translation = result.extrinsic[:3, :3], result.extrinsic[:3, 3]
+    world = (camera - translation) @ rotation  # R^T (x - t) for rows
+    return world, result.color[v, u]
+
+
+def dense_stereo(cameras: CameraSet, views_dir: Path, sparse: np.ndarray, params: StereoParams,
+                 track: Callable = lambda items, **_: items) -> tuple[Iterator[tuple[np.ndarray, np.ndarray]], dict]:
+    """Fuse the accepted pairs by voxel voting; returns (chunks of (xyz, rgb), room frame) and a pair report."""
+    from roomflow.nerf.fusion import VoxelVotes
+
+    pairs = candidate_pairs(cameras, params)
+    votes = VoxelVotes(params.voxel_m)
+    accepted, rejected, unjudged = 0, 0, 0
+    errors = []
+    for left, right in track(pairs, desc="stereo pairs"):
+        result = pair_depth(left, right, Path(views_dir), sparse, params)
+        if result is None:
+            unjudged += 1
+            continue
+        if result.agree_share < params.min_agree_share:
+            rejected += 1
+            continue
+        accepted += 1
+        errors.append(result.median_error)
+        votes.add_map(*backproject(result, params.pixel_stride))
+    xyz, rgb, maps = votes.result(params.min_maps)
+    report = {"pairs": len(pairs), "accepted": accepted, "rejected": rejected, "unjudged": unjudged,
+              "accepted_median_rel_error": float(np.median(errors)) if errors else None, "points": len(xyz),
+              "mean_maps_per_point": float(maps.mean()) if len(maps) else 0.0}
+
+    def chunks(size: int = 2_000_000) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        for start in range(0, len(xyz), size):
+            yield xyz[start:start + size], rgb[start:start + size]
+
+    return chunks(), report

@@ -1,1 +1,0 @@
-"""roomflow.report stage package."""

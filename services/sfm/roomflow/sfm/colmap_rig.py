@@ -1,0 +1,218 @@
+"""Camera poses of rig views with pycolmap 4.2 (rig config: the views of one frame share one centre).
+
+COLMAP work folder layout: images/v{k}/frame_{index:06d}.jpg (view k of every frame in folder k, so
+``CameraMode.PER_FOLDER`` gives one camera per view and the rig config groups images by file name
+into frames), masks/<image name>.png (each panorama pixel is assigned to one view only, as in
+pycolmap.panorama, so overlapping views do not duplicate features).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, Field
+
+from roomflow.core.contracts.cameras import CameraSet, CameraView
+from roomflow.core.errors import InputError
+from roomflow.core.geometry.equirect import pinhole_maps
+from roomflow.core.geometry.rig import RigParams, view_name
+
+log = logging.getLogger("roomflow.sfm.colmap")
+
+
+class ColmapParams(BaseModel):
+    max_features: int = Field(default=8192, ge=256, description="SIFT features per view")
+    sequential_overlap: int = Field(default=10, ge=1, description="frames matched with each frame (sequential)")
+    same_view_only: bool = Field(default=True, description=(
+        "match view k only with views k and its ring neighbours of the next frames (the rig links the "
+        "slots; ~8x fewer pairs); False: every view pair of the frame pairs (COLMAP sequential)"))
+    quadratic_overlap: bool = Field(default=True, description="also match frames 2^k apart")
+    min_features: int = Field(default=80, ge=0, description="median SIFT features per view below which frames are textureless")
+    num_threads: int = Field(default=-1, description="-1 = all cores")
+    seed: int = 0
+
+
+@dataclass
+class ColmapResult:
+    cameras: CameraSet  # frame "sfm"
+    points: np.ndarray  # (N,3) float64, sfm frame
+    colors: np.ndarray  # (N,3) uint8 RGB
+    errors: np.ndarray  # (N,) reprojection error per point, px
+    total_views: int
+    mean_reprojection_px: float
+    median_features: float
+
+
+def colmap_image_name(frame_index: int, view_index: int) -> str:
+    return f"v{view_index}/frame_{frame_index:06d}.jpg"
+
+
+def view_masks(rig: RigParams) -> list[np.ndarray]:
+    """uint8 mask per view: 255 where this view's axis is the closest to the pixel's ray (pycolmap.panorama)."""
+    rotations = rig.rotations()
+    axes = np.stack([R[2] for R in rotations])  # each view's optical axis, panorama frame
+    K_inv = np.linalg.inv(rig.intrinsics())
+    u, v = np.meshgrid(np.arange(rig.size_px) + 0.5, np.arange(rig.size_px) + 0.5)
+    pixels = np.stack([u, v, np.ones_like(u)], axis=-1) @ K_inv.T
+    masks = []
+    for index, R in enumerate(rotations):
+        rays = pixels @ R  # panorama-frame rays
+        masks.append(((np.argmax(rays @ axes.T, axis=-1) == index) * 255).astype(np.uint8))
+    return masks
+
+
+def write_views(frames: list[tuple[int, Path]], rig: RigParams, views_dir: Path, colmap_dir: Path,
+                track=lambda items, **_: items, quality: int = 95) -> None:
+    """Cut each equirect frame into the rig's views: views_dir/<view name>.jpg (the artifact) and
+    hard links colmap_dir/images/v{k}/frame_*.jpg, plus the view masks."""
+    views_dir.mkdir(parents=True, exist_ok=True)
+    K = rig.intrinsics()
+    maps = None
+    masks = view_masks(rig)
+    for frame_index, path in track(frames, desc="cut views"):
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if image is None:
+            raise InputError(f"cannot read frame image {path}", hint="frames must be JPEG or PNG equirect images")
+        if maps is None or maps[0] != image.shape[:2]:
+            maps = (image.shape[:2], [pinhole_maps(R, K, rig.size_px, rig.size_px, image.shape[1], image.shape[0])
+                                      for R in rig.rotations()])
+        for view_index, (map_x, map_y) in enumerate(maps[1]):
+            view = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_WRAP)
+            target = views_dir / f"{view_name(frame_index, view_index)}.jpg"
+            cv2.imwrite(str(target), view, [cv2.IMWRITE_JPEG_QUALITY, quality])
+            link = colmap_dir / "images" / colmap_image_name(frame_index, view_index)
+            link.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                link.hardlink_to(target)
+            except OSError:
+                link.write_bytes(target.read_bytes())
+            mask_path = colmap_dir / "masks" / (colmap_image_name(frame_index, view_index) + ".png")
+            mask_path.parent.mkdir(parents=True, exist_ok=True)
+            cv2.imwrite(str(mask_path), masks[view_index])
+
+
+def view_pairs(frame_indices: list[int], rig: RigParams, overlap: int, quadratic: bool) -> list[tuple[str, str]]:
+    """Image pairs: view k of frame i with views k, k-1 and k+1 (same ring) of frames i+1..i+overlap
+    (and i+2^m with ``quadratic``), as COLMAP image names."""
+    frames = sorted(frame_indices)
+    per_ring = rig.views_per_ring
+    rings = len(rig.ring_pitches_deg)
+    steps = set(range(1, overlap + 1))
+    if quadratic:
+        steps |= {2 ** m for m in range(int(np.log2(max(len(frames), 1))) + 1)}
+    pairs = []
+    for position, frame in enumerate(frames):
+        for step in sorted(steps):
+            if position + step >= len(frames):
+                continue
+            other = frames[position + step]
+            for ring in range(rings):
+                for slot in range(per_ring):
+                    view = ring * per_ring + slot
+                    for delta in ((0,) if per_ring < 3 else (-1, 0, 1)):
+                        partner = ring * per_ring + (slot + delta) % per_ring
+                        pairs.append((colmap_image_name(frame, view), colmap_image_name(other, partner)))
+    return pairs
+
+
+def rig_config(rig: RigParams):
+    """pycolmap RigConfig of the virtual views, view 0 the reference sensor (cf. create_pano_rig_config)."""
+    import pycolmap
+
+    rotations = rig.rotations()
+    cameras = []
+    for index, cam_from_pano in enumerate(rotations):
+        cam_from_rig = None
+        if index:
+            cam_from_rig = pycolmap.Rigid3d(pycolmap.Rotation3d(cam_from_pano @ rotations[0].T), np.zeros((3, 1)))
+        cameras.append(pycolmap.RigConfigCamera(ref_sensor=index == 0, image_prefix=f"v{index}/",
+                                                cam_from_rig=cam_from_rig))
+    return pycolmap.RigConfig(cameras=cameras)
+
+
+def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, params: ColmapParams,
+               report=lambda fraction, message: None) -> ColmapResult:
+    """Extract, match (sequential, rig-verified) and map the views in colmap_dir; the largest model."""
+    import pycolmap
+
+    # COLMAP's own INFO/WARNING lines flood the terminal; keep them for --verbose (roomflow DEBUG)
+    pycolmap.logging.minloglevel = 0 if log.isEnabledFor(logging.DEBUG) else 2
+    pycolmap.set_random_seed(params.seed)
+    database = colmap_dir / "database.db"
+    database.unlink(missing_ok=True)
+    K = rig.intrinsics()
+    extraction = pycolmap.FeatureExtractionOptions(use_gpu=False, num_threads=params.num_threads)
+    extraction.sift.max_num_features = params.max_features
+    extraction.max_image_size = max(rig.size_px, 1)
+    report(0.05, "extracting features")
+    pycolmap.extract_features(
+        database, colmap_dir / "images",
+        reader_options=pycolmap.ImageReaderOptions(mask_path=colmap_dir / "masks", camera_model="SIMPLE_PINHOLE",
+                                                   camera_params=f"{K[0, 0]},{K[0, 2]},{K[1, 2]}"),
+        camera_mode=pycolmap.CameraMode.PER_FOLDER, extraction_options=extraction)
+    with pycolmap.Database.open(database) as db:
+        counts = [db.num_keypoints_for_image(image.image_id) for image in db.read_all_images()]
+        median_features = float(np.median(counts)) if counts else 0.0
+        if median_features < params.min_features:
+            raise InputError(f"the frames are textureless: a median of {median_features:.0f} features per view "
+                             f"(fewer than {params.min_features})",
+                             hint="capture a room with visible texture (markers on plain walls), or lower min_features")
+        pycolmap.apply_rig_config([rig_config(rig)], db)
+    report(0.3, "matching")
+    matching = pycolmap.FeatureMatchingOptions(use_gpu=False, num_threads=params.num_threads)
+    matching.rig_verification = True
+    matching.skip_image_pairs_in_same_frame = True
+    if params.same_view_only:
+        pairs_file = colmap_dir / "pairs.txt"
+        pairs = view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap)
+        pairs_file.write_text("".join(f"{a} {b}\n" for a, b in pairs))
+        pycolmap.match_image_pairs(database, matching_options=matching,
+                                   pairing_options=pycolmap.ImportedPairingOptions(match_list_path=pairs_file))
+    else:
+        pairing = pycolmap.SequentialPairingOptions(overlap=params.sequential_overlap,
+                                                    quadratic_overlap=params.quadratic_overlap)
+        pycolmap.match_sequential(database, pairing_options=pairing, matching_options=matching)
+    report(0.5, "mapping")
+    mapping = pycolmap.IncrementalPipelineOptions(
+        num_threads=params.num_threads, random_seed=params.seed, ba_refine_sensor_from_rig=False,
+        ba_refine_focal_length=False, ba_refine_principal_point=False, ba_refine_extra_params=False)
+    sparse_dir = colmap_dir / "sparse"
+    sparse_dir.mkdir(parents=True, exist_ok=True)
+    models = pycolmap.incremental_mapping(database, colmap_dir / "images", sparse_dir, mapping)
+    total = len(frame_indices) * len(rig.rotations())
+    if not models:
+        raise InputError(f"COLMAP registered no view of {total}",
+                         hint="the frames may be too far apart or textureless: sample more frames (ingest every_n)")
+    model = max(models.values(), key=lambda rec: rec.num_reg_images())
+    return _result(model, total, median_features, rig)
+
+
+def _result(model, total: int, median_features: float, rig: RigParams) -> ColmapResult:
+    rotations = rig.rotations()
+    views = []
+    for image in model.images.values():
+        if not image.has_pose:
+            continue
+        folder, file_name = image.name.split("/", 1)
+        view_index, frame_index = int(folder[1:]), int(Path(file_name).stem.split("_")[1])
+        pose = image.cam_from_world()
+        camera = image.camera
+        focal, cx, cy = camera.params[:3]
+        name = view_name(frame_index, view_index)
+        views.append(CameraView(name=name, image=f"{name}.jpg", width=camera.width, height=camera.height,
+                                fx=focal, fy=focal, cx=cx, cy=cy, rotation=pose.rotation.matrix().tolist(),
+                                translation=tuple(pose.translation.tolist()), frame_index=frame_index,
+                                rotation_from_panorama=rotations[view_index].tolist()))
+    views.sort(key=lambda v: (v.frame_index, v.name))
+    ids = list(model.points3D.keys())
+    points = np.array([model.points3D[i].xyz for i in ids]).reshape(-1, 3)
+    colors = np.array([model.points3D[i].color for i in ids], dtype=np.uint8).reshape(-1, 3)
+    errors = np.array([model.points3D[i].error for i in ids]).reshape(-1)
+    cameras = CameraSet(frame="sfm", views=views, stats={"registered_views": len(views), "total_views": total})
+    return ColmapResult(cameras, points, colors, errors, total, float(model.compute_mean_reprojection_error()),
+                        median_features)

@@ -1,0 +1,177 @@
+"""Levelling: the rotation and offset taking SfM coordinates to the room frame (before scaling).
+
+Room frame (roomflow.core.contracts.scene): z up from the floor plane, x/y along the dominant walls
+(Manhattan), floor at z = 0, origin at the room's minimum corner. Planes are fitted to the sparse
+points with Open3D RANSAC (segment_plane), repeatedly; the up prior is the panoramas' mean "up"
+(-y of the panorama frame), which holds for an upright 360 camera.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from roomflow.core.contracts.cameras import CameraSet
+
+log = logging.getLogger("roomflow.sfm.levelling")
+
+
+@dataclass
+class Plane:
+    normal: np.ndarray  # unit (3,)
+    offset: float  # n . x = offset
+    inliers: int
+
+
+@dataclass
+class Levelling:
+    """room-like frame (unscaled) = rotation @ x_sfm - offset_rotated; see :meth:`apply`."""
+
+    rotation: np.ndarray  # (3,3) rows = room x, y, z axes in sfm coordinates
+    floor: float  # floor height along z, sfm units
+    ceiling: float | None  # ceiling height along z, sfm units (None when not found)
+    x_min: float
+    y_min: float
+    notes: dict = field(default_factory=dict)
+
+    @property
+    def height(self) -> float | None:
+        return None if self.ceiling is None else self.ceiling - self.floor
+
+    def room_from_sfm(self, scale: float) -> np.ndarray:
+        """4x4 similarity taking sfm coordinates to room metres given the metric scale (m per sfm unit)."""
+        transform = np.eye(4)
+        transform[:3, :3] = scale * self.rotation
+        transform[:3, 3] = -scale * np.array([self.x_min, self.y_min, self.floor])
+        return transform
+
+
+def up_prior(cameras: CameraSet) -> np.ndarray:
+    """Mean 'up' (-y of the panorama frame) of the views, in the camera set's world frame."""
+    ups = []
+    for view in cameras.views:
+        if view.rotation_from_panorama is None:
+            continue
+        world_from_pano = view.R.T @ np.asarray(view.rotation_from_panorama)
+        ups.append(-world_from_pano[:, 1])
+    if not ups:
+        return np.array([0.0, 0.0, 1.0])
+    up = np.mean(ups, axis=0)
+    return up / np.linalg.norm(up)
+
+
+def fit_planes(points: np.ndarray, threshold: float, max_planes: int = 12, min_points: int = 30,
+               seed: int = 0) -> list[Plane]:
+    """Repeated RANSAC plane extraction (Open3D segment_plane) on the remaining points."""
+    import open3d as o3d
+
+    o3d.utility.random.seed(seed)
+    remaining = np.asarray(points, dtype=np.float64)
+    planes = []
+    for _ in range(max_planes):
+        if len(remaining) < max(min_points, 3):
+            break
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(remaining))
+        model, inliers = cloud.segment_plane(distance_threshold=threshold, ransac_n=3, num_iterations=2000)
+        if len(inliers) < min_points:
+            break
+        normal = np.asarray(model[:3])
+        norm = np.linalg.norm(normal)
+        planes.append(Plane(normal / norm, -model[3] / norm, len(inliers)))
+        mask = np.ones(len(remaining), bool)
+        mask[inliers] = False
+        remaining = remaining[mask]
+    return planes
+
+
+def level(points: np.ndarray, cameras: CameraSet, threshold_share: float = 0.004,
+          angle_tolerance_deg: float = 15.0, seed: int = 0) -> Levelling:
+    """Find floor, ceiling and wall directions of the sparse points (sfm frame)."""
+    points = np.asarray(points, dtype=np.float64)
+    centres = np.array([view.centre for view in cameras.views])
+    span = float(np.linalg.norm(np.percentile(points, 98, axis=0) - np.percentile(points, 2, axis=0)))
+    threshold = threshold_share * span
+    planes = fit_planes(points, threshold, seed=seed)
+    up = up_prior(cameras)
+    cos_tol, sin_tol = np.cos(np.deg2rad(angle_tolerance_deg)), np.sin(np.deg2rad(angle_tolerance_deg))
+    camera_height = float(np.median(centres @ up))
+    horizontal = [p if p.normal @ up > 0 else Plane(-p.normal, -p.offset, p.inliers)
+                  for p in planes if abs(p.normal @ up) > cos_tol]
+    below = [p for p in horizontal if p.offset < camera_height]
+    above = [p for p in horizontal if p.offset > camera_height]
+    notes: dict = {"planes": len(planes), "threshold_sfm": threshold}
+    floor_plane = _extreme(below, lowest=True)
+    ceiling_plane = _extreme(above, lowest=False)
+    if floor_plane is not None:
+        up = floor_plane.normal
+        if ceiling_plane is not None:
+            up = floor_plane.normal * floor_plane.inliers + ceiling_plane.normal * ceiling_plane.inliers
+            up /= np.linalg.norm(up)
+    else:
+        notes["floor"] = "no floor plane: 2nd percentile of the points"
+    vertical = [p for p in planes if abs(p.normal @ up) < sin_tol]
+    x_axis = _manhattan_x(vertical, up, cameras, points)
+    y_axis = np.cross(up, x_axis)
+    rotation = np.stack([x_axis, y_axis, up])
+    rotated = points @ rotation.T
+    floor = _level_of(floor_plane, up, rotated[:, 2], 2)
+    ceiling = _level_of(ceiling_plane, up, rotated[:, 2], None)
+    x_min = _wall_min(vertical, x_axis, rotated[:, 0])
+    y_min = _wall_min(vertical, y_axis, rotated[:, 1])
+    notes.update(vertical_planes=len(vertical), horizontal_planes=len(horizontal))
+    return Levelling(rotation, floor, ceiling, x_min, y_min, notes)
+
+
+def _extreme(planes: list[Plane], lowest: bool, share: float = 0.2) -> Plane | None:
+    """The lowest (or highest) plane holding at least ``share`` of the best-supported one's inliers."""
+    if not planes:
+        return None
+    best = max(p.inliers for p in planes)
+    strong = [p for p in planes if p.inliers >= share * best]
+    return min(strong, key=lambda p: p.offset) if lowest else max(strong, key=lambda p: p.offset)
+
+
+def _level_of(plane: Plane | None, up: np.ndarray, heights: np.ndarray, fallback_percentile: float | None):
+    if plane is not None:
+        return float(plane.offset * (plane.normal @ up))
+    return None if fallback_percentile is None else float(np.percentile(heights, fallback_percentile))
+
+
+def _manhattan_x(vertical: list[Plane], up: np.ndarray, cameras: CameraSet, points: np.ndarray) -> np.ndarray:
+    """Dominant wall direction (4-fold circular mean of the vertical normals), the one nearest the
+    first panorama's forward direction."""
+    basis_a = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
+    basis_a /= np.linalg.norm(basis_a)
+    basis_b = np.cross(up, basis_a)
+    if vertical:
+        normals = np.array([p.normal for p in vertical])
+        weights = np.array([p.inliers for p in vertical], dtype=float)
+    else:  # no wall plane: point normals
+        import open3d as o3d
+
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+        cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(20))
+        normals = np.asarray(cloud.normals)
+        normals = normals[np.abs(normals @ up) < 0.3]
+        weights = np.ones(len(normals))
+    angles = np.arctan2(normals @ basis_b, normals @ basis_a)
+    dominant = 0.25 * np.arctan2((weights * np.sin(4 * angles)).sum(), (weights * np.cos(4 * angles)).sum())
+    view = cameras.views[0]
+    if view.rotation_from_panorama is not None:
+        forward = (view.R.T @ np.asarray(view.rotation_from_panorama))[:, 2]  # panorama z in the world
+    else:
+        forward = view.R[2]
+    candidates = [np.cos(dominant + k * np.pi / 2) * basis_a + np.sin(dominant + k * np.pi / 2) * basis_b
+                  for k in range(4)]
+    return max(candidates, key=lambda axis: axis @ forward)
+
+
+def _wall_min(vertical: list[Plane], axis: np.ndarray, coordinates: np.ndarray, share: float = 0.1) -> float:
+    """Offset along ``axis`` of the lowest wall plane facing it, else the 1st percentile of the points."""
+    facing = [(p.offset * np.sign(p.normal @ axis), p.inliers) for p in vertical if abs(p.normal @ axis) > 0.95]
+    if facing:
+        best = max(count for _, count in facing)
+        return float(min(offset for offset, count in facing if count >= share * best))
+    return float(np.percentile(coordinates, 1))

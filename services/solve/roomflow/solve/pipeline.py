@@ -1,0 +1,235 @@
+"""Solve a meshed case: steady RANS (simpleFoam), then the frozen-flow passive scalar, then the
+``results`` folder (METHOD.md steps 15-16).
+
+Results layout (the metrics stage reads it; see :func:`solve_case`): ``case_info.json``,
+``probes.csv``, ``volume_average.csv``, ``outlet_flux.csv``, ``slice_horizontal.csv``,
+``slice_vertical.csv``, ``residuals.csv`` and ``logs/``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import math
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from roomflow.core.errors import InputError
+from roomflow.core.contracts.case import CaseInfo, load_case_info
+from roomflow.core.progress import Progress
+from roomflow.solve.fields import function_object_table, read_internal_field
+from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams, TurbulenceModel, patch_flux_function,
+                                 probes_function, run_foam_app, turbulence_fields, volume_average_function,
+                                 write_scalar_case, write_steady_case)
+
+log = logging.getLogger("roomflow.solve.pipeline")
+
+
+class SolveParams(BaseModel):
+    """Parameters of the solve stage (defaults: METHOD.md steps 15-16)."""
+
+    iterations: int = Field(default=1000, ge=1, description="SIMPLE iterations (fixed budget)")
+    turbulence_model: TurbulenceModel = Field(default="kEpsilon", description="kEpsilon | realizableKE | kOmegaSST")
+    scalar_end_time_s: float | None = Field(default=None, gt=0,
+                                            description="scalar window T, s (default: end_time_constants x V/Q)")
+    scalar_dt_s: float | None = Field(default=None, gt=0, description="scalar time step, s (default: V/Q / steps_per_time_constant)")
+    end_time_constants: float = Field(default=4.0, gt=0, description="default window in nominal time constants V/Q")
+    steps_per_time_constant: int = Field(default=200, ge=10, description="default scalar steps per V/Q")
+    schmidt_turbulent: float = Field(default=0.7, gt=0, description="turbulent Schmidt number Sc_t")
+    nu: float = Field(default=1.5e-5, gt=0, description="kinematic viscosity = molecular diffusivity D, m^2/s")
+    inlet_turbulent_diffusion: bool = Field(
+        default=False, description="keep nu_t on the supply faces in the scalar run (False: only D there; "
+                                   "see roomflow.core.foam.write_scalar_case)")
+    ranks: int = Field(default=1, ge=1, le=1024, description="MPI ranks (1 = serial)")
+    slice_height_m: float = Field(default=1.1, description="z of the horizontal velocity slice, m")
+
+
+def copy_writable(source: Path, destination: Path) -> None:
+    """Copy a folder tree with fresh, writable permissions (stage inputs are read-only)."""
+    for path in sorted(Path(source).rglob("*")):
+        target = destination / path.relative_to(source)
+        if path.is_dir():
+            target.mkdir(parents=True, exist_ok=True)
+        else:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(path, target)
+    destination.mkdir(parents=True, exist_ok=True)
+
+
+def patch_groups(info: CaseInfo) -> PatchGroups:
+    """Boundary-condition groups from a meshed case's patches."""
+    return PatchGroups(
+        inlets=[InletPatch(name=p.id, velocity=p.velocity, k=p.k, epsilon=p.epsilon, concentration=p.concentration)
+                for p in info.patches if p.group == "inlet"],
+        outlets=[p.id for p in info.patches if p.group == "outlet"])
+
+
+def _run(app: str, case_dir: Path, logs: Path, ranks: int, progress: Progress | None = None,
+         end_time: float | None = None, span: tuple[float, float] = (0.0, 1.0), args: tuple[str, ...] = (),
+         tag: str = "") -> FoamLog:
+    """Run ``app`` serial, or decomposed on ``ranks`` ranks (decomposePar before, not after)."""
+    name = f"log.{app}{tag}"
+    if ranks > 1 and app not in ("decomposePar", "reconstructPar", "postProcess"):
+        run_foam_app("decomposePar", case_dir, ["-force"], log_path=logs / f"log.decomposePar{tag}")
+        return run_foam_app(app, case_dir, args, log_path=logs / name, progress=progress, ranks=ranks,
+                            end_time=end_time, progress_span=span)
+    return run_foam_app(app, case_dir, args, log_path=logs / name, progress=progress, end_time=end_time,
+                        progress_span=span)
+
+
+def _last_flow(case_dir: Path, patch: str) -> float:
+    """Volumetric flow through ``patch`` at the last iteration (sum of phi, m^3/s, + outward)."""
+    return float(function_object_table(case_dir, f"flow_{patch}", "surfaceFieldValue.dat")[-1, 1])
+
+
+def _slices(case_dir: Path, time_name: str, info: CaseInfo, height: float, logs: Path) -> dict[str, np.ndarray]:
+    """Cell centres within half a (local) cell of z = height and of x = Lx/2, with U: rows x y z Ux Uy Uz."""
+    run_foam_app("postProcess", case_dir, ["-func", "writeCellCentres", "-time", time_name],
+                 log_path=logs / "log.writeCellCentres")
+    run_foam_app("postProcess", case_dir, ["-func", "writeCellVolumes", "-time", time_name],
+                 log_path=logs / "log.writeCellVolumes")
+    folder = case_dir / time_name
+    centres = read_internal_field(folder / "C")
+    volumes = read_internal_field(folder / "V", len(centres))
+    velocity = read_internal_field(folder / "U", len(centres))
+    half = 0.5 * np.cbrt(volumes)
+    rows = np.hstack([centres, velocity])
+    horizontal = rows[np.abs(centres[:, 2] - height) <= half]
+    vertical = rows[np.abs(centres[:, 0] - info.room_size[0] / 2) <= half]
+    for name in ("C", "Cx", "Cy", "Cz", "V"):
+        (folder / name).unlink(missing_ok=True)
+    return {"slice_horizontal.csv": horizontal, "slice_vertical.csv": vertical}
+
+
+def _write_csv(path: Path, header: list[str], rows) -> None:
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        for row in rows:
+            writer.writerow([f"{v:.9g}" if isinstance(v, float) else v for v in row])
+
+
+def _latest_time(case_dir: Path) -> str:
+    times = [p.name for p in case_dir.iterdir() if p.is_dir() and _is_number(p.name) and float(p.name) > 0]
+    if not times:
+        raise InputError(f"{case_dir} has no solved time folder")
+    return max(times, key=float)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir: Path,
+               progress: Progress | None = None) -> dict:
+    """Steady RANS + frozen-flow scalar on a copy of ``case_dir``; writes ``results_dir``; returns
+    case_info (the dict written to case_info.json).
+
+    Raises FoamRunError (logs kept in results_dir/logs) if a solver fails or diverges."""
+    info = load_case_info(case_dir)
+    groups = patch_groups(info)
+    if not groups.inlets or not groups.outlets:
+        raise InputError(f"case {case_dir} needs inlet and outlet patches", hint="re-mesh with supply and exhaust patches")
+    results_dir.mkdir(parents=True, exist_ok=True)
+    logs = results_dir / "logs"
+    logs.mkdir(exist_ok=True)
+    steady = work_dir / "steady"
+    if steady.exists():
+        shutil.rmtree(steady)
+    walls: dict[str, float] = {"case_write": 0.0}
+    started = time.perf_counter()
+    copy_writable(case_dir / "constant", steady / "constant")
+    copy_writable(case_dir / "system", steady / "system")
+    physics = PhysicsParams(turbulence_model=params.turbulence_model, nu=params.nu, iterations=params.iterations)
+    flows = {f"flow_{p.id}": patch_flux_function(p.id, None) for p in info.patches}
+    write_steady_case(steady, groups, physics, flows, ranks=params.ranks)
+    walls["case_write"] += time.perf_counter() - started
+
+    simple_log = _run("simpleFoam", steady, logs, params.ranks, progress, params.iterations, (0.0, 0.6))
+    if params.ranks > 1:
+        run_foam_app("reconstructPar", steady, ["-latestTime"], log_path=logs / "log.reconstructPar")
+    steady_time = _latest_time(steady)
+    supply_flow = sum(abs(_last_flow(steady, p.id)) for p in info.patches if p.group == "inlet")
+    outlet_flow = {p.id: _last_flow(steady, p.id) for p in info.patches if p.group == "outlet"}
+    tau = info.volume_m3 / supply_flow
+    end_time = params.scalar_end_time_s or params.end_time_constants * tau
+    dt = params.scalar_dt_s or _nice_step(tau / params.steps_per_time_constant)
+    end_time = dt * math.ceil(end_time / dt - 1e-9)
+
+    started = time.perf_counter()
+    scalar = work_dir / "scalar"
+    monitors = list(info.monitors.items())
+    functions = {"probes": probes_function([pos for _, pos in monitors]),
+                 "volume_average": volume_average_function("C"),
+                 **{f"flux_{name}": patch_flux_function(name, "C") for name in outlet_flow}}
+    write_scalar_case(scalar, steady, steady_time, groups, params.turbulence_model, end_time, dt, params.nu,
+                      functions, ranks=params.ranks, schmidt_turbulent=params.schmidt_turbulent,
+                      inlet_turbulent_diffusion=params.inlet_turbulent_diffusion)
+    walls["case_write"] += time.perf_counter() - started
+    scalar_log = _run("pimpleFoam", scalar, logs, params.ranks, progress, end_time, (0.6, 0.97), tag=".scalar")
+
+    started = time.perf_counter()
+    _write_results(results_dir, info, monitors, outlet_flow, scalar, simple_log, params.turbulence_model)
+    for name, rows in _slices(steady, steady_time, info, params.slice_height_m, logs).items():
+        _write_csv(results_dir / name, ["x", "y", "z", "Ux", "Uy", "Uz"], rows.tolist())
+    results_seconds = time.perf_counter() - started
+    walls.update(simple=simple_log.wall_seconds, scalar=scalar_log.wall_seconds,
+                 log_parse=simple_log.parse_seconds + scalar_log.parse_seconds, results=results_seconds)
+    case_info = {
+        "configuration": info.configuration, "volume_m3": info.volume_m3, "supply_flow_m3s": supply_flow,
+        "cells": info.cells, "monitors": {k: list(v) for k, v in monitors},
+        "turbulence_model": params.turbulence_model, "simple_iterations": params.iterations,
+        "final_residuals": simple_log.final_residuals, "scalar_dt_s": dt, "scalar_end_time_s": end_time,
+        "wall_seconds": {k: round(v, 4) for k, v in walls.items()}, "ranks": params.ranks,
+        "exhaust_patches": list(outlet_flow), "supply_patches": [p.id for p in info.patches if p.group == "inlet"],
+        "exhaust_flow_m3s": outlet_flow, "nominal_time_constant_s": tau,
+        "seconds_per_simple_iteration": simple_log.seconds_per_step,
+        "seconds_per_scalar_step": scalar_log.seconds_per_step,
+        "cpu_seconds_per_simple_iteration": simple_log.cpu_seconds_per_step,
+        "cpu_seconds_per_scalar_step": scalar_log.cpu_seconds_per_step,
+    }
+    (results_dir / "case_info.json").write_text(json.dumps(case_info, indent=1))
+    if progress is not None:
+        progress.report(1.0, f"t50 inputs written ({len(monitors)} monitors)")
+    return case_info
+
+
+def _nice_step(step: float) -> float:
+    """``step`` rounded down to 1, 2 or 5 x 10^n seconds."""
+    exponent = math.floor(math.log10(step))
+    for mantissa in (5, 2, 1):
+        if mantissa * 10**exponent <= step:
+            return float(mantissa * 10**exponent)
+    return float(10**exponent)
+
+
+def _write_results(results_dir: Path, info: CaseInfo, monitors, outlet_flow: dict[str, float], scalar: Path,
+                   simple_log: FoamLog, model: str) -> None:
+    """probes.csv, volume_average.csv, outlet_flux.csv (each with the t = 0 row: C = 1) and residuals.csv."""
+    probes = function_object_table(scalar, "probes", "C")
+    if np.isnan(probes[:, 1:]).any() or (probes[:, 1:] < -1e29).any():
+        raise InputError("a monitor point fell outside the mesh (probe returned no value)",
+                         hint="move the monitor away from walls and objects")
+    first = np.array([[0.0] + [1.0] * len(monitors)])
+    _write_csv(results_dir / "probes.csv", ["time_s", *[m for m, _ in monitors]],
+               np.vstack([first, probes[:, : len(monitors) + 1]]).tolist())
+    average = function_object_table(scalar, "volume_average", "volFieldValue.dat")
+    _write_csv(results_dir / "volume_average.csv", ["time_s", "C_mean"], np.vstack([[0.0, 1.0], average[:, :2]]).tolist())
+    columns = [function_object_table(scalar, f"flux_{name}", "surfaceFieldValue.dat") for name in outlet_flow]
+    times = columns[0][:, 0]
+    flux = np.column_stack([c[: len(times), 1] for c in columns])
+    flux = np.vstack([[outlet_flow[name] for name in outlet_flow], flux])  # t = 0: C = 1 at every outlet
+    table = np.column_stack([np.concatenate([[0.0], times]), flux, flux.sum(axis=1)])
+    _write_csv(results_dir / "outlet_flux.csv", ["time_s", *outlet_flow, "total"], table.tolist())
+    names = ["Ux", "Uy", "Uz", "p", *turbulence_fields(model)]
+    _write_csv(results_dir / "residuals.csv", ["iteration", *names],
+               [[index + 1, *[row.get(n, float("nan")) for n in names]] for index, row in enumerate(simple_log.residuals)])

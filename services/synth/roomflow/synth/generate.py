@@ -1,0 +1,46 @@
+"""One entry point for the CLI, the stage and the benchmark: spec or preset -> capture folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import BaseModel, Field
+
+from roomflow.core.contracts.capture import CaptureManifest
+from roomflow.core.errors import InputError
+from roomflow.core.progress import Progress
+from roomflow.synth.capture import render_capture
+from roomflow.synth.layout import build_room
+from roomflow.synth.spec import RoomSpec, load_spec, parse_spec, preset_spec
+
+
+class SynthParams(BaseModel):
+    """Parameters of the synth stage (and `roomflow synth`)."""
+
+    preset: str | None = Field(default="tiny", description="built-in room: tiny, classroom-mixed, classroom-chairs, auditorium-tiered")
+    spec: dict | None = Field(default=None, description="a RoomSpec as a mapping (wins over preset)")
+    seed: int = Field(default=0, description="random seed of the layout jitter, camera path and textures")
+    frames: int | None = Field(default=None, ge=1, le=2000, description="number of 360 frames (default: the spec's)")
+    width: int = Field(default=2048, ge=64, le=8192, description="equirect width in pixels (height = width / 2)")
+    video: bool = Field(default=True, description="also write video.mp4")
+
+
+def resolve_spec(params: SynthParams, spec_file: str | Path | None = None) -> RoomSpec:
+    if spec_file is not None:
+        return load_spec(spec_file)
+    if params.spec is not None:
+        return parse_spec(params.spec)
+    if params.preset is None:
+        raise InputError("synth needs a preset or a spec", hint="pass --preset NAME or --spec FILE")
+    return preset_spec(params.preset)
+
+
+def synthesize(params: SynthParams, out_dir: Path, progress: Progress | None = None,
+               spec_file: str | Path | None = None) -> tuple[CaptureManifest, dict[str, float]]:
+    """Generate the room (validated before any rendering) and render its capture into out_dir."""
+    spec = resolve_spec(params, spec_file)
+    room = build_room(spec, seed=params.seed)
+    frames = params.frames or spec.frames
+    name = params.preset if spec_file is None and params.spec is None else spec.name
+    return render_capture(room, spec, out_dir, frames=frames, width=params.width, seed=params.seed,
+                          progress=progress, preset=name, video=params.video)

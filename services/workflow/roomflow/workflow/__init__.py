@@ -1,0 +1,1 @@
+"""roomflow.workflow stage package."""

@@ -1,0 +1,36 @@
+"""`roomflow run CAPTURE --out DIR [--until STAGE] [--backend STAGE=NAME ...] [--config FILE]`."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(commands) -> None:
+    parser = commands.add_parser("run", help="run the whole pipeline on a capture and write report.html",
+                                 description="CAPTURE is a 360 video (MP4), a folder of equirect frames, or a "
+                                             "`roomflow synth` output folder (its truth is then evaluated).")
+    parser.add_argument("capture", help="360 video, frames folder, or synth capture folder")
+    parser.add_argument("--out", required=True, help="output folder (store, report.html, report.json, scene.json)")
+    parser.add_argument("--until", help="stop after this stage (ingest sfm nerf segment lift instance fit mesh solve metrics)")
+    parser.add_argument("--backend", action="append", metavar="STAGE=NAME",
+                        help="pick a backend, e.g. nerf=oracle, segment=oracle, sfm=oracle")
+    parser.add_argument("--config", help="run config (JSON or YAML: backends, params per stage, configurations)")
+    parser.add_argument("--configuration", action="append", dest="configurations", metavar="NAME",
+                        help="scene configuration to simulate (repeatable; default: empty and chairs+tables)")
+    parser.set_defaults(func=cmd_run)
+    from roomflow.workflow.whatif import register_whatif
+
+    register_whatif(commands)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from roomflow.workflow.config import load_run_config
+    from roomflow.workflow.run import print_summary, run_capture
+
+    config = load_run_config(Path(args.config) if args.config else None, args.backend, args.until)
+    if args.configurations:
+        config.configurations = args.configurations
+    _, summary = run_capture(Path(args.capture), Path(args.out), config)
+    print_summary(summary)
+    return 0

@@ -1,0 +1,59 @@
+"""Build the capture-to-metrics PipelineSpec from a RunConfig."""
+
+from __future__ import annotations
+
+from roomflow.workflow.config import PIPELINE_STAGES, RunConfig
+from roomflow.core.runner import PipelineSpec, Step
+
+
+def config_step_id(stage: str, configuration: str) -> str:
+    return f"{stage}-{configuration}"
+
+
+def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
+    """Steps ingest -> sfm -> nerf -> segment -> lift -> instance -> fit (-> evaluate) ->
+    mesh/solve per configuration -> metrics, cut after ``config.until``."""
+    last = PIPELINE_STAGES.index(config.until) if config.until else len(PIPELINE_STAGES) - 1
+    wanted = set(PIPELINE_STAGES[: last + 1])
+    p = config.stage_params
+    steps = [
+        Step(id="ingest", stage="ingest", inputs={"capture": "@capture"}, params=p("ingest")),
+        Step(id="sfm", stage="sfm", inputs={"frames": "ingest.frames", "capture": "@capture"}, params=p("sfm")),
+        Step(id="nerf", stage="nerf", inputs={"cameras": "sfm.cameras", "views": "sfm.views", "sparse": "sfm.sparse",
+                                              "capture": "@capture"}, params=p("nerf")),
+        Step(id="segment", stage="segment", inputs={"cameras": "sfm.cameras", "views": "sfm.views",
+                                                    "capture": "@capture"}, params=p("segment")),
+        Step(id="lift", stage="lift", inputs={"cloud": "nerf.cloud", "cameras": "sfm.cameras",
+                                              "masks": "segment.masks"}, params=p("lift")),
+        Step(id="instance", stage="instance", inputs={"lifted": "lift.lifted"}, params=p("instance")),
+        Step(id="fit", stage="fit", inputs={"instances": "instance.instances", "cloud": "nerf.cloud"}, params=p("fit")),
+    ]
+    steps = [step for step in steps if step.stage in wanted]
+    if has_truth and "fit" in wanted:
+        steps.append(Step(id="evaluate", stage="evaluate", inputs={"truth": "@truth", "pred": "fit.scene"},
+                          params=p("evaluate")))
+    if "mesh" in wanted:
+        last_cfd = "metrics" if "metrics" in wanted else ("solve" if "solve" in wanted else "mesh")
+        steps += cfd_steps("fit.scene", config.configurations, {**p("mesh"), "preset": config.mesh_preset},
+                           p("solve"), p("metrics"), until=last_cfd)
+    return PipelineSpec(steps=steps)
+
+
+def cfd_steps(scene_source: str, configurations: list[str], mesh_params: dict, solve_params: dict,
+              metrics_params: dict | None = None, until: str = "metrics") -> list[Step]:
+    """mesh-<name> and solve-<name> per configuration, then one metrics step comparing them all;
+    ``scene_source`` is where the scene comes from ('fit.scene' or '@scene'); ``until`` is mesh,
+    solve or metrics."""
+    steps = []
+    for name in configurations:
+        mesh_id = config_step_id("mesh", name)
+        steps.append(Step(id=mesh_id, stage="mesh", inputs={"scene": scene_source},
+                          params={**mesh_params, "configuration": name}))
+        if until != "mesh":
+            steps.append(Step(id=config_step_id("solve", name), stage="solve", inputs={"case": f"{mesh_id}.case"},
+                              params=dict(solve_params)))
+    if until == "metrics":
+        inputs = {f"results:{name}": f"{config_step_id('solve', name)}.results" for name in configurations}
+        steps.append(Step(id="metrics", stage="metrics", inputs={**inputs, "scene": scene_source},
+                          params=dict(metrics_params or {})))
+    return steps

@@ -1,7 +1,0 @@
-"""The distributed shape: stage workers and clients over NATS JetStream (only this package imports nats).
-
-- :mod:`roomflow.bus.subjects`: streams, subjects and consumer names
-- :mod:`roomflow.bus.worker`: the generic worker harness (``roomflow worker STAGE``)
-- :mod:`roomflow.bus.client`: ``BusExecutor`` for run_pipeline, ``submit_job`` / ``wait_result``
-- :mod:`roomflow.bus.metrics`: the worker's Prometheus metrics
-"""

@@ -1,0 +1,48 @@
+"""StageJob / StageResult: what travels on the bus and what the runner records."""
+
+from __future__ import annotations
+
+from datetime import datetime, timezone
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from roomflow.core.contracts.artifact import ArtifactRef
+
+
+def utc_now() -> datetime:
+    return datetime.now(timezone.utc)
+
+
+class StageJob(BaseModel):
+    """A request to run one stage on given input artifacts with given parameters."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    job_id: str = Field(min_length=1, description="Unique per request; results are matched on it")
+    run_id: str = Field(min_length=1, description="The pipeline run this job belongs to")
+    stage: str = Field(min_length=1, description="Registered stage name, e.g. 'lift'")
+    inputs: dict[str, ArtifactRef] = Field(default_factory=dict, description="Input name -> artifact")
+    params: dict[str, Any] = Field(default_factory=dict, description="Stage params (validated by the stage's model)")
+    created_at: datetime = Field(default_factory=utc_now)
+
+
+class StageResult(BaseModel):
+    """The outcome of one StageJob: outputs on success, a person-readable error otherwise."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    job_id: str
+    run_id: str
+    stage: str
+    stage_version: str = ""
+    cache_key: str = ""
+    ok: bool
+    outputs: dict[str, ArtifactRef] = Field(default_factory=dict)
+    error: str | None = None
+    error_kind: str | None = Field(default=None, description="input | transient | internal")
+    cached: bool = Field(default=False, description="True when outputs came from the cache")
+    wall_seconds: float = 0.0
+    figures: dict[str, Any] = Field(default_factory=dict, description="Quality/timing figures the stage reported")
+    worker: str | None = None
+    finished_at: datetime = Field(default_factory=utc_now)
