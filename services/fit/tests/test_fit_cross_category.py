@@ -9,7 +9,7 @@ from roomflow.fit.chair_fit import Placement
 from roomflow.fit.cross_category import share_on_tables, table_surface_tree
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.instances_io import CategoryInstances
-from roomflow.fit.pipeline import FitParams, fit_scene
+from roomflow.fit.fit_scene import FitParams, fit_scene
 
 TABLE = ProceduralTable(top_length=1.2, top_width=0.6, height=0.75, leg_inset=0.03)
 

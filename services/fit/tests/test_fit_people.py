@@ -6,7 +6,7 @@ from roomflow.core import assets
 from roomflow.core.contracts.scene import Occupant, Pose, RoomShell, Scene, SceneObject
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.instances_io import CategoryInstances
-from roomflow.fit.pipeline import FitParams, fit_scene
+from roomflow.fit.fit_scene import FitParams, fit_scene
 from roomflow.fit.synthetic import Corruption, sample_visible
 
 

@@ -50,7 +50,7 @@ def test_backrest_only_chairs_take_the_row_facing_and_sit_in_front_of_their_back
     from roomflow.core.contracts.scene import RoomShell
     from roomflow.fit.fragments import Fragment
     from roomflow.fit.instances_io import CategoryInstances
-    from roomflow.fit.pipeline import FitParams, fit_scene
+    from roomflow.fit.fit_scene import FitParams, fit_scene
 
     truth = [(0.8 + 0.6 * k, 2.0, -90.0 + 2 * k) for k in range(4)]
     fragments = []

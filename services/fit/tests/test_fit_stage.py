@@ -10,7 +10,7 @@ import pytest
 from roomflow.core.contracts.scene import Pose, RoomShell, Scene, SceneObject, Tier, VentPatch
 from roomflow.core.errors import InputError
 from roomflow.evaluate.scoring import evaluate_scenes
-from roomflow.fit.pipeline import FitParams
+from roomflow.fit.fit_scene import FitParams
 from roomflow.fit.synthetic import Corruption, instances_from_scene, room_cloud
 from roomflow.core.formats.cloud import make_cloud, save_cloud
 from roomflow.core.progress import Progress

@@ -8,7 +8,7 @@ from roomflow.core import assets
 from roomflow.core.contracts.scene import Pose, ProceduralTable, RoomShell, SceneObject
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.instances_io import CategoryInstances
-from roomflow.fit.pipeline import FitParams, fit_scene
+from roomflow.fit.fit_scene import FitParams, fit_scene
 from roomflow.fit.registration import angle_difference_deg
 from roomflow.fit.synthetic import Corruption, sample_visible
 from roomflow.fit.table_fit import fit_table

@@ -14,7 +14,7 @@ from roomflow.mesh.build import PRESETS, build_case
 from roomflow.mesh.sample_scenes import tiny_room_scene
 from roomflow.core.foam import relaxation_keys_matching
 from roomflow.core.progress import Progress
-from roomflow.solve.pipeline import SolveParams, solve_case
+from roomflow.solve.solve_case import SolveParams, solve_case
 
 pytestmark = pytest.mark.slow
 SETTINGS = PRESETS["coarse"].model_copy(update={"base_cell_m": 0.125})

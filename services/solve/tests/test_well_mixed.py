@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from roomflow.mesh.build import PRESETS, build_case
-from roomflow.solve.pipeline import SolveParams, solve_case
+from roomflow.solve.solve_case import SolveParams, solve_case
 from roomflow.solve.wellmixed import first_crossing_time, stirred_room_scene, well_mixed_figures
 
 

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from roomflow.core.contracts.scene import Scene
-from roomflow.fit.pipeline import FitParams, fit_scene
+from roomflow.fit.fit_scene import FitParams, fit_scene
 from roomflow.fit.instances_io import CategoryInstances
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.shell import fit_shell

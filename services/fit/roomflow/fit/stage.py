@@ -11,7 +11,7 @@ import numpy as np
 from roomflow.core.contracts.scene import Scene
 from roomflow.core.errors import InputError
 from roomflow.fit.instances_io import load_instances
-from roomflow.fit.pipeline import FitParams, FitReport, fit_scene
+from roomflow.fit.fit_scene import FitParams, FitReport, fit_scene
 from roomflow.fit.shell import fit_shell
 from roomflow.core.formats.cloud import open_cloud, xyz_of
 from roomflow.core.stages import StageContext, stage

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from roomflow.mesh.build import PRESETS, build_case
 from roomflow.mesh.sample_scenes import tiny_room_scene
-from roomflow.solve.pipeline import SolveParams, solve_case
+from roomflow.solve.solve_case import SolveParams, solve_case
 
 
 def bench_cfd(base_cell_m: float = 0.1, iterations: int = 200, scalar_steps: int = 100,

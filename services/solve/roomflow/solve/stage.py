@@ -5,7 +5,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from roomflow.solve.pipeline import SolveParams
+from roomflow.solve.solve_case import SolveParams
 from roomflow.core.stages import StageContext, stage
 
 
@@ -15,7 +15,7 @@ from roomflow.core.stages import StageContext, stage
        resources="mpi")
 def solve_stage(ctx: StageContext, params: SolveParams) -> dict[str, Path]:
     """simpleFoam (k-epsilon, SIMPLEC) then the passive scalar C on the frozen flow."""
-    from roomflow.solve.pipeline import solve_case
+    from roomflow.solve.solve_case import solve_case
 
     results = ctx.output_path("results")
     if results.exists():

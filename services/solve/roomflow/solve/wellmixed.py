@@ -51,7 +51,7 @@ def well_mixed_figures(results_dir: Path) -> dict[str, float]:
 def run_well_mixed_check(root: Path, base_cell_m: float = 0.1, iterations: int = 150) -> dict[str, float]:
     """Mesh and solve the stirred cube under ``root``; the figures of :func:`well_mixed_figures`."""
     from roomflow.mesh.build import PRESETS, build_case
-    from roomflow.solve.pipeline import SolveParams, solve_case
+    from roomflow.solve.solve_case import SolveParams, solve_case
 
     settings = PRESETS["coarse"].model_copy(update={"base_cell_m": base_cell_m})
     _, report = build_case(stirred_room_scene(), "empty", settings, root / "case")

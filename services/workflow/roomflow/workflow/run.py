@@ -20,7 +20,7 @@ from roomflow.core.contracts.artifact import ArtifactRef
 from roomflow.core.errors import InputError, RoomflowError
 from roomflow.ingest.sources import VIDEO_SUFFIXES
 from roomflow.workflow.config import RunConfig
-from roomflow.workflow.pipeline import build_pipeline
+from roomflow.workflow.steps import build_pipeline
 from roomflow.core.runner import LocalExecutor, RunManifest, StageFailed, Step, run_pipeline
 from roomflow.core.store.folder import FolderStore
 

@@ -26,7 +26,7 @@ def register_whatif(commands) -> None:
 def cmd_whatif(args: argparse.Namespace) -> int:
     from roomflow.core.contracts.loading import load_model
     from roomflow.core.contracts.scene import Scene
-    from roomflow.workflow.pipeline import cfd_steps
+    from roomflow.workflow.steps import cfd_steps
     from roomflow.core.runner import PipelineSpec, run_pipeline
     from roomflow.core.store.folder import FolderStore
 

@@ -27,7 +27,7 @@ from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams,
                                  probes_function, run_foam_app, turbulence_fields, volume_average_function,
                                  write_scalar_case, write_steady_case)
 
-log = logging.getLogger("roomflow.solve.pipeline")
+log = logging.getLogger("roomflow.solve.solve_case")
 
 
 class SolveParams(BaseModel):
