@@ -260,6 +260,9 @@ class Scene(_Strict):
     monitors: list[MonitorPoint] = Field(default_factory=list)
     configurations: list[Configuration] = Field(default_factory=list)
     metadata: dict[str, Any] = Field(default_factory=dict, description="capture id, scale factor, stage versions")
+    warnings: list[str] = Field(default_factory=list, description=(
+        "what the reconstruction could not deliver, one line each (e.g. a category that lifted to no points), "
+        "for the editor to show"))
 
     @model_validator(mode="after")
     def _consistent(self) -> "Scene":
