@@ -9,7 +9,7 @@ from urllib.parse import urlsplit
 import pytest
 import yaml
 
-from roomflow.core.stages import STAGE_MODULES, get_stage
+from roomflow.core.stages import get_stage, stage_entry_points
 
 DOCKER = Path(__file__).resolve().parents[2] / "docker"
 ROOT = DOCKER.parent
@@ -31,12 +31,11 @@ def _option(command: list[str], flag: str) -> str:
     return command[command.index(flag) + 1]
 
 
+STAGE_MODULES = {name: point.module for name, point in stage_entry_points().items()}
+
+
 def _stage_importable(stage: str) -> bool:
-    module = STAGE_MODULES[stage]
-    if module.startswith("roomflow.core.builtin_stages"):
-        return True
-    service = module.split(".")[1]
-    return (ROOT / "services" / service / "stage.py").is_file()
+    return stage in STAGE_MODULES
 
 
 def test_every_worker_command_names_a_registered_stage(compose):

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from roomflow.core.bus.subjects import JOBS_STREAM, consumer_name
-from roomflow.core.stages import STAGE_MODULES
+from roomflow.core.stages import stage_entry_points
 
 K8S = Path(__file__).resolve().parents[2] / "deploy" / "k8s"
 ROOT = K8S.parents[1]
@@ -35,9 +35,11 @@ def _workers(manifests) -> dict[str, dict]:
             if doc["kind"] == "Deployment" and doc["metadata"]["name"].endswith("-worker")}
 
 
+STAGE_MODULES = {name: point.module for name, point in stage_entry_points().items()}
+
+
 def _stage_exists(stage: str) -> bool:
-    service = STAGE_MODULES[stage].split(".")[1]
-    return (ROOT / "services" / service / "stage.py").is_file()
+    return stage in STAGE_MODULES
 
 
 def test_every_manifest_validates_strictly_offline(manifests):

@@ -6,12 +6,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pydantic import BaseModel
 
 from roomflow.core.contracts.job import StageJob
 from roomflow.core.errors import InputError
 from roomflow.core.execute import execute_job
 from roomflow.core.formats.cloud import open_cloud
+from roomflow.core.params import StageParams
 from roomflow.core.runner import PipelineSpec, StageFailed, Step, run_pipeline
 from roomflow.core.stages import StageContext, stage
 from roomflow.core.store.folder import FolderStore
@@ -58,7 +58,7 @@ def test_unknown_reference_and_cycle_are_rejected() -> None:
                             Step(id="b", stage="voxeldown", inputs={"cloud": "a.cloud"})]).ordered()
 
 
-class _FlakyParams(BaseModel):
+class _FlakyParams(StageParams):
     fail: bool = True
 
 
@@ -90,7 +90,7 @@ def test_unknown_stage_and_missing_input(tmp_path: Path) -> None:
     assert not missing.ok and "missing input(s) ['cloud']" in missing.error
 
 
-class _WhereParams(BaseModel):
+class _WhereParams(StageParams):
     pass
 
 

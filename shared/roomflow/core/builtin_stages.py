@@ -11,14 +11,15 @@ import json
 from pathlib import Path
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.errors import InputError
 from roomflow.core.formats.cloud import make_cloud, open_cloud, rgb_of, save_cloud, xyz_of
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 
-class SampleCloudParams(BaseModel):
+class SampleCloudParams(StageParams):
     room_size: tuple[float, float, float] = Field(default=(5.71, 7.22, 2.90), description="Lx, Ly, H in metres")
     points: int = Field(default=200_000, gt=0, le=200_000_000)
     noise_m: float = Field(default=0.005, ge=0, description="Gaussian noise, metres")
@@ -49,7 +50,7 @@ def sample_cloud(ctx: StageContext, params: SampleCloudParams) -> dict[str, Path
     return {"cloud": path}
 
 
-class VoxelDownParams(BaseModel):
+class VoxelDownParams(StageParams):
     voxel_m: float = Field(default=0.02, gt=0, description="voxel edge, metres")
     passes: int = Field(default=1, ge=1, le=100, description="repeat the reduction (load tests)")
 
@@ -77,7 +78,7 @@ def voxel_down(ctx: StageContext, params: VoxelDownParams) -> dict[str, Path]:
     return {"cloud": path}
 
 
-class CloudStatsParams(BaseModel):
+class CloudStatsParams(StageParams):
     sample_points: int = Field(default=20_000, gt=0, description="points used to estimate spacing")
 
 

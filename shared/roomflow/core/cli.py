@@ -1,29 +1,25 @@
 """The ``roomflow`` command line. Every error is one clear line and a non-zero exit.
 
 Core commands live here; stage packages add their own (``synth``, ``evaluate``, ``validate``...)
-through :data:`COMMAND_MODULES`: each module has ``register(subparsers)`` which adds a parser
-and sets ``func`` (keep those modules light: import heavy libraries inside the function).
+as entry points of group ``roomflow.commands`` (``NAME = "module:register"``): ``register(subparsers)``
+adds a parser and sets ``func`` (keep those modules light: import heavy libraries inside the
+function). A command module whose dependencies are missing here is left out.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import logging
 import sys
+from importlib.metadata import entry_points
 from pathlib import Path
 
 from roomflow.core.errors import RoomflowError
 
-#: extra command modules, imported when present (a missing one is skipped)
-COMMAND_MODULES = [
-    "roomflow.workflow.demo",
-    "roomflow.synth.cli",
-    "roomflow.evaluate.cli",
-    "roomflow.solve.cli",
-    "roomflow.workflow.cli",
-]
+#: entry-point group of the CLI subcommands that distributions add
+COMMAND_GROUP = "roomflow.commands"
+log = logging.getLogger("roomflow.core.cli")
 
 
 def _parse_assignments(items: list[str] | None, what: str) -> dict[str, str]:
@@ -44,13 +40,15 @@ def _param_value(text: str):
 
 
 def cmd_stages(args: argparse.Namespace) -> int:
-    from roomflow.core.stages import all_stages
+    from roomflow.core.stages import all_stages, unavailable_stages
 
-    stages = all_stages()
+    stages, unavailable = all_stages(), unavailable_stages()
     if args.json:
         print(json.dumps([{"name": s.name, "version": s.version, "resources": s.resources,
                            "inputs": s.inputs, "outputs": s.outputs,
-                           "params": s.params_model.model_json_schema()} for s in stages], indent=1))
+                           "params": s.params_model.model_json_schema()} for s in stages]
+                         + [{"name": u.name, "unavailable": u.reason, "install": u.install} for u in unavailable],
+                         indent=1))
         return 0
     for spec in stages:
         print(f"{spec.name}  (v{spec.version}, {spec.resources})  {spec.description}")
@@ -63,6 +61,8 @@ def cmd_stages(args: argparse.Namespace) -> int:
             default = field.get_default(call_default_factory=True)
             note = f"  # {field.description}" if field.description else ""
             print(f"    param {name} = {default!r}{note}")
+    for lacking in unavailable:
+        print(f"{lacking.name}  (unavailable: {lacking.reason})")
     return 0
 
 
@@ -70,8 +70,15 @@ def cmd_stage(args: argparse.Namespace) -> int:
     """Run one stage on local files: inputs are stored, outputs materialised under --out."""
     from roomflow.core.contracts.job import StageJob
     from roomflow.core.execute import execute_job
+    from roomflow.core.params import parse_params
+    from roomflow.core.stages import get_stage
     from roomflow.core.store import open_store
 
+    spec = get_stage(args.stage)  # unknown or unavailable stage: one line, before any work
+    params = {k: _param_value(v) for k, v in _parse_assignments(args.param, "--param").items()}
+    if args.params_file:
+        params = {**json.loads(Path(args.params_file).read_text()), **params}
+    parse_params(spec.name, spec.params_model, params)  # a misspelt key fails before inputs are stored
     store = open_store(args.store)
     inputs = {}
     for name, value in _parse_assignments(args.input, "--in").items():
@@ -79,9 +86,6 @@ def cmd_stage(args: argparse.Namespace) -> int:
         if not path.exists():
             raise RoomflowError(f"input {name}: {path} does not exist", hint="check the path")
         inputs[name] = store.put_tree(path, name=path.name) if path.is_dir() else store.put_file(path)
-    params = {k: _param_value(v) for k, v in _parse_assignments(args.param, "--param").items()}
-    if args.params_file:
-        params = {**json.loads(Path(args.params_file).read_text()), **params}
     job = StageJob(job_id=f"cli-{args.stage}", run_id="cli", stage=args.stage, inputs=inputs, params=params)
     result = execute_job(job, store, show_bar=None)
     if not result.ok:
@@ -176,14 +180,15 @@ def build_parser() -> argparse.ArgumentParser:
     schemas.add_argument("--out", default="proto", help="folder (default proto/)")
     schemas.set_defaults(func=cmd_schemas)
 
-    for module_name in COMMAND_MODULES:
+    for point in entry_points(group=COMMAND_GROUP):
         try:
-            module = importlib.import_module(module_name)
+            register = point.load()
         except ModuleNotFoundError as error:
-            if error.name and module_name.startswith(error.name):
-                continue  # that stage package has no CLI yet
-            raise
-        module.register(commands)
+            if not error.name or error.name.split(".")[0] == "roomflow":
+                raise
+            log.debug("command %s left out: %s is not installed", point.name, error.name)
+            continue
+        register(commands)
     return parser
 
 

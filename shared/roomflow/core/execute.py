@@ -16,8 +16,8 @@ from pathlib import Path
 
 from roomflow.core.contracts.artifact import ArtifactRef
 from roomflow.core.contracts.job import StageJob, StageResult
-from roomflow.core.contracts.loading import parse_model
 from roomflow.core.errors import InputError, RoomflowError, StoreError, TransientError
+from roomflow.core.params import parse_params
 from roomflow.core.hashing import canonical_json, sha256_bytes
 from roomflow.core.progress import Progress
 from roomflow.core.stages import StageContext, StageSpec, get_stage
@@ -39,7 +39,7 @@ def cache_key(spec: StageSpec, inputs: dict[str, ArtifactRef], params: dict) -> 
 def validate_job(job: StageJob) -> tuple[StageSpec, object]:
     """The stage spec and validated params of a job; InputError on anything wrong."""
     spec = get_stage(job.stage)
-    params = parse_model(spec.params_model, job.params, f"{job.stage} params")
+    params = parse_params(spec.name, spec.params_model, job.params)
     missing = sorted(spec.required_inputs - set(job.inputs))
     unknown = sorted(name for name in job.inputs if not spec.accepts_input(name))
     if missing:

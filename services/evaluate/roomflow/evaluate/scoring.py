@@ -20,9 +20,10 @@ from scipy.optimize import linear_sum_assignment
 
 from roomflow.core.assets import yaw_symmetry_deg
 from roomflow.core.contracts.scene import Scene
+from roomflow.core.params import StageParams
 
 
-class EvaluateParams(BaseModel):
+class EvaluateParams(StageParams):
     gate_m: float = Field(default=0.5, gt=0, description="largest centre distance of a match, metres")
     patch_gate_m: float = Field(default=0.5, gt=0, description="largest ceiling-patch centre distance of a match, metres")
 

@@ -17,10 +17,11 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.scene import (MonitorPoint, Occupant, Pose, Provenance, RoomShell, Scene, SceneObject)
 from roomflow.core.errors import InputError
+from roomflow.core.params import StageParams
 from roomflow.fit.chair_fit import ChairFitSettings, Placement, facing_prior, fit_chair, neighbour_facing
 from roomflow.fit.cross_category import share_on_tables, table_surface_tree
 from roomflow.fit.duplicates import merge_tier_duplicates
@@ -40,7 +41,7 @@ log = logging.getLogger(__name__)
 KNOWN_CATEGORIES = ("chair", "table", "vent", "person")
 
 
-class FitParams(BaseModel):
+class FitParams(StageParams):
     """Fit stage parameters (metres, degrees). METHOD.md's room-height-1 values scaled to a 2.9 m room."""
 
     chair_templates: list[str] = Field(default=["chair-four-leg", "chair-sled"],

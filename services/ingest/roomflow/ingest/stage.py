@@ -5,16 +5,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import cv2
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.errors import InputError
 from roomflow.core.contracts.frames import FRAMES_MANIFEST_NAME, FramesManifest, KeptFrame
 from roomflow.ingest.sharpness import pick_sharpest, sample_windows, sharpness
 from roomflow.ingest.sources import open_source
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 
-class IngestParams(BaseModel):
+class IngestParams(StageParams):
     every_n: int | None = Field(default=None, ge=1, description=(
         "keep one frame per every_n source frames; default 30 for a video (METHOD: 1 per 20-42), "
         "1 (every frame) for a capture or image folder"))

@@ -20,10 +20,11 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.errors import InputError
 from roomflow.core.geometry.components import attach_fragments, median_spacing, relabel_by_size, voxel_components
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 DEFAULT_MIN_POINTS = {"chair": 2048, "table": 1024, "vent": 256, "person": 2048}
@@ -31,7 +32,7 @@ DEFAULT_MIN_POINTS = {"chair": 2048, "table": 1024, "vent": 256, "person": 2048}
 DEFAULT_MIN_AREA_M2 = {"chair": 0.08, "table": 0.15, "vent": 0.03, "person": 0.1}
 
 
-class InstanceParams(BaseModel):
+class InstanceParams(StageParams):
     categories: list[str] | None = Field(default=None, description="categories to separate (default: all lifted)")
     voxel_rule: Literal["spacing", "level"] = Field(
         default="spacing", description="spacing: voxel = spacing_factor x median NN spacing; level: max bbox extent / 2^level")

@@ -17,19 +17,20 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet
 from roomflow.core.contracts.loading import load_model
 from roomflow.core.errors import InputError
 from roomflow.core.formats.cloud import open_cloud, rgb_of, xyz_of
 from roomflow.core.formats.masks import read_index
+from roomflow.core.params import StageParams
 from roomflow.lift.lifting import CategoryRule, lift_categories
 from roomflow.lift.planar import lift_on_ceiling
 from roomflow.core.stages import StageContext, stage
 
 
-class CategoryLiftParams(BaseModel):
+class CategoryLiftParams(StageParams):
     patch_px: int = Field(ge=1, description="S_patch: patch edge in pixels of a 1200 px wide view (scaled with the width)")
     sigma: float = Field(gt=0, description="depth band half-width in MADs")
     tau_mv: int = Field(ge=1, description="consensus: minimum number of views whose masks hold the point")
@@ -50,7 +51,7 @@ def _default_rules() -> dict[str, CategoryLiftParams]:
             "person": CategoryLiftParams(patch_px=32, sigma=0.75, tau_mv=10, min_vote_ratio=0.45)}
 
 
-class LiftParams(BaseModel):
+class LiftParams(StageParams):
     categories: list[str] | None = Field(default=None, description="categories to lift (default: all in the mask set)")
     rules: dict[str, CategoryLiftParams] = Field(default_factory=_default_rules,
                                                  description="per-category S_patch, sigma, tau_mv")

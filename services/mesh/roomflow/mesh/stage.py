@@ -7,15 +7,16 @@ import shutil
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.loading import parse_model
 from roomflow.core.contracts.scene import Scene
 from roomflow.core.errors import InputError
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 
-class MeshParams(BaseModel):
+class MeshParams(StageParams):
     configuration: str = Field(default="empty", description="configuration name in the scene")
     preset: Literal["default", "coarse"] = Field(
         default="default", description="default = METHOD.md (base 0.08 m, level 4 near solids, level 3 "

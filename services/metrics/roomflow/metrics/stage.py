@@ -6,7 +6,7 @@ import shutil
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.errors import InputError
 from roomflow.metrics.clearance import TAIL_METHOD
@@ -15,10 +15,11 @@ from roomflow.core.contracts.metrics import MetricsReport
 from roomflow.metrics.plots import plot_run
 from roomflow.metrics.report_html import render_report
 from roomflow.metrics.results_folder import load_results
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 
-class MetricsParams(BaseModel):
+class MetricsParams(StageParams):
     closure_tolerance: float = Field(default=0.01, gt=0, le=1,
                                      description="allowed |mass-balance closure error|, fraction of the removed amount")
     flux_integration: Literal["auto", "step_end", "trapezoid"] = Field(

@@ -16,16 +16,17 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet
 from roomflow.core.errors import BackendUnavailable, InputError
+from roomflow.core.params import StageParams
 
 log = logging.getLogger("roomflow.nerf.nerfstudio")
 OPENCV_TO_OPENGL = np.diag([1.0, -1.0, -1.0, 1.0])
 
 
-class NerfstudioParams(BaseModel):
+class NerfstudioParams(StageParams):
     method: str = Field(default="nerfacto", description="ns-train method (METHOD: nerfacto, default config)")
     max_iterations: int = Field(default=30000, ge=100, description="training steps (METHOD: 30k)")
     num_points: int = Field(default=10_000_000, ge=1000, description="points ns-export samples")

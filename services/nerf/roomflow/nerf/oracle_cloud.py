@@ -11,14 +11,15 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.capture import CaptureManifest
 from roomflow.core.errors import InputError
 from roomflow.core.geometry.equirect import equirect_rays
+from roomflow.core.params import StageParams
 
 
-class OracleParams(BaseModel):
+class OracleParams(StageParams):
     pixel_stride: int = Field(default=2, ge=1, description="use every Nth equirect pixel in u and v")
     noise_m: float = Field(default=0.0, ge=0, description="Gaussian noise along the ray, sigma, m")
     floater_share: float = Field(default=0.0, ge=0, le=0.5, description="share of points moved into free space")

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet
 from roomflow.core.errors import InputError
@@ -17,10 +17,11 @@ from roomflow.nerf.nerfstudio_backend import NerfstudioParams, crop_box, run_ner
 from roomflow.nerf.oracle_cloud import OracleParams, oracle_chunks
 from roomflow.nerf.stereo import StereoParams, dense_stereo
 from roomflow.sfm.stage import load_capture
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 
-class NerfParams(BaseModel):
+class NerfParams(StageParams):
     backend: Literal["stereo", "nerfstudio", "oracle"] = Field(default="stereo", description=(
         "stereo: SGBM + TSDF on CPU; nerfstudio: nerfacto on a GPU; oracle: truth depth of a synthetic capture"))
     stereo: StereoParams = Field(default_factory=StereoParams)

@@ -18,14 +18,15 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet, CameraView
+from roomflow.core.params import StageParams
 
 log = logging.getLogger("roomflow.nerf.stereo")
 
 
-class StereoParams(BaseModel):
+class StereoParams(StageParams):
     neighbours: int = Field(default=3, ge=1, description="pair each frame with the next N frames")
     min_baseline_m: float = Field(default=0.1, gt=0, description="shortest pair baseline, m")
     max_baseline_m: float = Field(default=1.5, gt=0, description="longest pair baseline, m")

@@ -15,17 +15,18 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, CaptureManifest
 from roomflow.core.contracts.cameras import CameraView
 from roomflow.core.contracts.loading import load_model
 from roomflow.core.errors import InputError
 from roomflow.core.geometry.equirect import equirect_to_pinhole
+from roomflow.core.params import StageParams
 from roomflow.segment.detections import Detection
 
 
-class CorruptionParams(BaseModel):
+class CorruptionParams(StageParams):
     """Errors of the emulated segmenter; the defaults resemble a good real one (SAM 3 class)."""
 
     miss_rate: float = Field(default=0.10, ge=0, le=1, description="probability an instance mask is missed in a view")

@@ -13,7 +13,7 @@ from typing import Literal
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet
 from roomflow.core.contracts.loading import load_model
@@ -21,12 +21,13 @@ from roomflow.core.errors import InputError
 from roomflow.core.formats.masks import MaskIndex, write_index
 from roomflow.segment.detections import Segmenter, write_detections
 from roomflow.segment.oracle import CorruptionParams
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 DEFAULT_PROMPTS = {"chair": "chair", "table": "big table", "vent": "ceiling air diffuser", "person": "person"}
 
 
-class SegmentParams(BaseModel):
+class SegmentParams(StageParams):
     backend: Literal["sam3", "onnx", "oracle"] = Field(default="sam3", description="sam3 (GPU) | onnx | oracle (synthetic)")
     categories: list[str] = Field(default_factory=lambda: ["chair", "table", "vent", "person"])
     prompts: dict[str, str] = Field(default_factory=lambda: dict(DEFAULT_PROMPTS),

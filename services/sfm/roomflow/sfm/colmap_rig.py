@@ -14,17 +14,18 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet, CameraView
 from roomflow.core.errors import InputError
 from roomflow.core.geometry.equirect import pinhole_maps
 from roomflow.core.geometry.rig import RigParams, view_name
+from roomflow.core.params import StageParams
 
 log = logging.getLogger("roomflow.sfm.colmap")
 
 
-class ColmapParams(BaseModel):
+class ColmapParams(StageParams):
     max_features: int = Field(default=8192, ge=256, description="SIFT features per view")
     sequential_overlap: int = Field(default=10, ge=1, description="frames matched with each frame (sequential)")
     same_view_only: bool = Field(default=True, description=(

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet
 from roomflow.core.contracts.capture import CaptureManifest
@@ -15,9 +15,10 @@ from roomflow.core.errors import InputError
 from roomflow.sfm.levelling import level
 from roomflow.sfm.markers import detect, marker_scales
 from roomflow.core.geometry.similarity import transform_cameras, transform_points
+from roomflow.core.params import StageParams
 
 
-class ScaleParams(BaseModel):
+class ScaleParams(StageParams):
     source: Literal["auto", "markers", "height", "none"] = Field(default="auto", description=(
         "auto: markers when >= min_markers were triangulated, else the room height"))
     room_height_m: float | None = Field(default=None, gt=0, description="measured room height, m (else capture.json)")

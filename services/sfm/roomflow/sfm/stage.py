@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, CaptureManifest
 from roomflow.core.errors import InputError
@@ -18,10 +18,11 @@ from roomflow.core.contracts.frames import load_frames_manifest
 from roomflow.sfm.colmap_rig import ColmapParams, run_colmap, write_views
 from roomflow.sfm.scaling import ScaleParams, metric_frame
 from roomflow.core.geometry.camera_truth import fit_to_truth
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 
-class SfmParams(BaseModel):
+class SfmParams(StageParams):
     backend: Literal["colmap", "oracle"] = Field(default="colmap", description=(
         "colmap: pycolmap rig SfM; oracle: the TRUE cameras of a synthetic capture (input capture)"))
     rig: RigParams = Field(default_factory=RigParams, description="virtual pinhole views per frame")

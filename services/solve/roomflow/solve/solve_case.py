@@ -17,10 +17,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.errors import InputError
 from roomflow.core.contracts.case import CaseInfo, load_case_info
+from roomflow.core.params import StageParams
 from roomflow.core.progress import Progress
 from roomflow.solve.fields import function_object_table, read_internal_field
 from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams, TurbulenceModel, patch_flux_function,
@@ -30,7 +31,7 @@ from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams,
 log = logging.getLogger("roomflow.solve.solve_case")
 
 
-class SolveParams(BaseModel):
+class SolveParams(StageParams):
     """Parameters of the solve stage (defaults: METHOD.md steps 15-16)."""
 
     iterations: int = Field(default=1000, ge=1, description="SIMPLE iterations (fixed budget)")

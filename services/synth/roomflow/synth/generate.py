@@ -4,17 +4,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.capture import CaptureManifest
 from roomflow.core.errors import InputError
+from roomflow.core.params import StageParams
 from roomflow.core.progress import Progress
 from roomflow.synth.capture import render_capture
 from roomflow.synth.layout import build_room
 from roomflow.synth.spec import RoomSpec, load_spec, parse_spec, preset_spec
 
 
-class SynthParams(BaseModel):
+class SynthParams(StageParams):
     """Parameters of the synth stage (and `roomflow synth`)."""
 
     preset: str | None = Field(default="tiny", description="built-in room: tiny, classroom-mixed, classroom-chairs, auditorium-tiered")

@@ -10,13 +10,14 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet, CameraView
 from roomflow.core.geometry.equirect import equirect_to_pinhole, pinhole_intrinsics, virtual_rotations
+from roomflow.core.params import StageParams
 
 
-class RigParams(BaseModel):
+class RigParams(StageParams):
     views_per_ring: int = Field(default=4, ge=1, le=16)
     ring_pitches_deg: tuple[float, ...] = Field(default=(-35.0, 35.0), description="pitch of each ring, + up")
     fov_deg: float = Field(default=100.0, gt=10, lt=170, description="full field of view of each square view")
