@@ -28,7 +28,8 @@ DEFAULT_PROMPTS = {"chair": "chair", "table": "big table", "vent": "ceiling air 
 
 
 class SegmentParams(StageParams):
-    backend: Literal["sam3", "onnx", "oracle"] = Field(default="sam3", description="sam3 (GPU) | onnx | oracle (synthetic)")
+    backend: Literal["sam3", "onnx", "oracle"] = Field(default="oracle", description=(
+        "oracle (synthetic captures: truth labels through the corruption model; runs anywhere) | sam3 (GPU + checkpoint) | onnx"))
     categories: list[str] = Field(default_factory=lambda: ["chair", "table", "vent", "person"])
     prompts: dict[str, str] = Field(default_factory=lambda: dict(DEFAULT_PROMPTS),
                                     description="text prompt per category (sam3)")
@@ -57,7 +58,7 @@ def make_segmenter(params: SegmentParams, ctx: StageContext) -> Segmenter:
             from roomflow.core.errors import BackendUnavailable
 
             raise BackendUnavailable("segment backend onnx needs param onnx_model (an exported .onnx file)",
-                                     hint="set -p onnx_model=<path>, or --backend segment=oracle")
+                                     hint="pass --param onnx_model=<path> (roomflow stage) or params: {segment: {onnx_model: <path>}} (run config)")
         return OnnxSegmenter(Path(params.onnx_model), params.onnx_prompts or params.categories)
     from roomflow.segment.sam3_backend import load_sam3
 

@@ -109,7 +109,7 @@ def write_report(store, manifest: RunManifest | None, summary, config: RunConfig
             log.warning("report pictures failed: %s", error)
     document = {
         "summary": summary.model_dump(mode="json"),
-        "backends": config.backends,
+        "backends": config.resolved_backends(),
         "configurations": config.configurations,
         "evaluation": found.get("evaluation"),
         "metrics": found.get("metrics"),
