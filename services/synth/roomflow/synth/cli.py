@@ -11,6 +11,12 @@ def register(commands) -> None:
     source.add_argument("--preset", default=None,
                         help="tiny | classroom-mixed | classroom-chairs | auditorium-tiered (default tiny)")
     source.add_argument("--spec", default=None, help="a room spec file (.json / .yaml)")
+    source.add_argument("--random", type=int, default=None, metavar="SEED",
+                        help="a random room (roomflow.synth.random_rooms), drawn from SEED")
+    parser.add_argument("--kind", default="classroom", choices=["classroom", "chairs", "tiered"],
+                        help="kind of --random room (default classroom)")
+    parser.add_argument("--metres-per-frame", type=float, default=None,
+                        help="space the frames this far apart along the walk, m (instead of --frames)")
     parser.add_argument("--out", required=True, help="output capture folder (must not exist or be empty)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--frames", type=int, default=None, help="number of 360 frames (default: the preset's)")
@@ -27,7 +33,8 @@ def run(args: argparse.Namespace) -> int:
     from roomflow.synth.generate import SynthParams, synthesize
 
     params = SynthParams(preset=None if args.spec else (args.preset or "tiny"), seed=args.seed, frames=args.frames,
-                         width=args.width, video=not args.no_video)
+                         width=args.width, video=not args.no_video, random=args.random, kind=args.kind,
+                         metres_per_frame=args.metres_per_frame)
     out = Path(args.out)
     manifest, timings = synthesize(params, out, progress=Progress("synth"), spec_file=args.spec)
     from roomflow.core.contracts.scene import Scene

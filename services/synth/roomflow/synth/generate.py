@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 
@@ -24,9 +25,17 @@ class SynthParams(StageParams):
     frames: int | None = Field(default=None, ge=1, le=2000, description="number of 360 frames (default: the spec's)")
     width: int = Field(default=2048, ge=64, le=8192, description="equirect width in pixels (height = width / 2)")
     video: bool = Field(default=True, description="also write video.mp4")
+    random: int | None = Field(default=None, description="draw random room number RANDOM (wins over preset and spec)")
+    kind: Literal["classroom", "chairs", "tiered"] = Field(default="classroom", description="kind of random room")
+    metres_per_frame: float | None = Field(default=None, gt=0, description=(
+        "space the frames this far apart along the walk, metres (wins over frames; random rooms default 0.8)"))
 
 
 def resolve_spec(params: SynthParams, spec_file: str | Path | None = None) -> RoomSpec:
+    if params.random is not None:
+        from roomflow.synth.random_rooms import random_spec
+
+        return random_spec(params.random, params.kind)
     if spec_file is not None:
         return load_spec(spec_file)
     if params.spec is not None:
@@ -42,6 +51,10 @@ def synthesize(params: SynthParams, out_dir: Path, progress: Progress | None = N
     spec = resolve_spec(params, spec_file)
     room = build_room(spec, seed=params.seed)
     frames = params.frames or spec.frames
-    name = params.preset if spec_file is None and params.spec is None else spec.name
+    if params.metres_per_frame is not None:
+        from roomflow.synth.random_rooms import frames_for
+
+        frames = frames_for(spec.size, spec.path, params.metres_per_frame)
+    name = params.preset if spec_file is None and params.spec is None and params.random is None else spec.name
     return render_capture(room, spec, out_dir, frames=frames, width=params.width, seed=params.seed,
                           progress=progress, preset=name, video=params.video)
