@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import os
 from pathlib import Path
@@ -11,6 +12,7 @@ import pytest
 from roomflow.core.contracts.artifact import ArtifactRef, MediaType
 from roomflow.core.errors import NotFoundError
 from roomflow.core.store import open_store
+from roomflow.core.store.base import StoreWriteError
 from roomflow.core.store.folder import FolderStore
 
 
@@ -95,12 +97,13 @@ def test_no_partial_objects_after_a_failed_copy(tmp_path: Path, monkeypatch) -> 
     source.write_bytes(b"x" * 1000)
 
     def failing_fsync(_):
-        raise OSError("disk full")
+        raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(os, "fsync", failing_fsync)
-    with pytest.raises(OSError):
+    with pytest.raises(StoreWriteError, match="no space left"):
         store.put_file(source)
     assert store.list_objects() == []
+    assert list((store.root / "tmp").iterdir()) == []  # no .part left behind
 
 
 def test_records(tmp_path: Path) -> None:

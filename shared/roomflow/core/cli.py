@@ -66,6 +66,22 @@ def cmd_stages(args: argparse.Namespace) -> int:
     return 0
 
 
+def _read_params_file(text: str) -> dict:
+    """The JSON object of a --params-file; one line naming the file for a missing or malformed one."""
+    path = Path(text)
+    try:
+        document = json.loads(path.read_text())
+    except OSError as error:
+        raise RoomflowError(f"--params-file {path}: {error.strerror or error}", hint="check the path") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise RoomflowError(f"--params-file {path}: not JSON ({error})",
+                            hint='write a JSON object, e.g. {"voxel_m": 0.05}') from None
+    if not isinstance(document, dict):
+        raise RoomflowError(f"--params-file {path}: holds a {type(document).__name__}, not a JSON object",
+                            hint='write a JSON object, e.g. {"voxel_m": 0.05}')
+    return document
+
+
 def cmd_stage(args: argparse.Namespace) -> int:
     """Run one stage on local files: inputs are stored, outputs materialised under --out."""
     from roomflow.core.contracts.job import StageJob
@@ -77,7 +93,7 @@ def cmd_stage(args: argparse.Namespace) -> int:
     spec = get_stage(args.stage)  # unknown or unavailable stage: one line, before any work
     params = {k: _param_value(v) for k, v in _parse_assignments(args.param, "--param").items()}
     if args.params_file:
-        params = {**json.loads(Path(args.params_file).read_text()), **params}
+        params = {**_read_params_file(args.params_file), **params}
     parse_params(spec.name, spec.params_model, params)  # a misspelt key fails before inputs are stored
     store = open_store(args.store)
     inputs = {}
@@ -125,7 +141,8 @@ def cmd_worker(args: argparse.Namespace) -> int:
 
     return run_worker(stage=args.stage, nats_url=args.nats, store_url=args.store,
                       metrics_port=args.metrics_port, ack_wait_s=args.ack_wait, max_deliver=args.max_deliver,
-                      heartbeat_s=args.heartbeat, work_root=args.work_dir, metrics_host=args.metrics_host)
+                      heartbeat_s=args.heartbeat, work_root=args.work_dir, metrics_host=args.metrics_host,
+                      connect_wait_s=args.connect_wait)
 
 
 def cmd_schemas(args: argparse.Namespace) -> int:
@@ -174,6 +191,9 @@ def build_parser() -> argparse.ArgumentParser:
     worker.add_argument("--heartbeat", type=float, default=10.0, help="seconds between in-progress acks")
     worker.add_argument("--max-deliver", type=int, default=5, help="deliveries before a job is dead-lettered")
     worker.add_argument("--work-dir", default=None, help="scratch folder for jobs")
+    worker.add_argument("--connect-wait", type=float, default=60.0,
+                        help="seconds to wait for NATS at start before giving up (credentials: ROOMFLOW_NATS_USER "
+                             "and ROOMFLOW_NATS_PASSWORD, never on the command line)")
     worker.set_defaults(func=cmd_worker)
 
     schemas = commands.add_parser("schemas", help="write the JSON Schemas of the wire contracts")

@@ -6,6 +6,7 @@ same contracts, caching and error handling.
 
 from __future__ import annotations
 
+import errno
 import logging
 import shutil
 import socket
@@ -16,12 +17,13 @@ from pathlib import Path
 
 from roomflow.core.contracts.artifact import ArtifactRef
 from roomflow.core.contracts.job import StageJob, StageResult
-from roomflow.core.errors import InputError, RoomflowError, StoreError, TransientError
+from roomflow.core.contracts.paths import confined, name_problem
+from roomflow.core.errors import InputError, NotFoundError, RoomflowError, StoreError, TransientError
 from roomflow.core.params import parse_params
 from roomflow.core.hashing import canonical_json, sha256_bytes
 from roomflow.core.progress import Progress
 from roomflow.core.stages import StageContext, StageSpec, get_stage
-from roomflow.core.store.base import ArtifactStore
+from roomflow.core.store.base import ArtifactStore, CorruptObject
 
 log = logging.getLogger("roomflow.core.execute")
 
@@ -47,6 +49,10 @@ def validate_job(job: StageJob) -> tuple[StageSpec, object]:
                          hint=f"it needs {sorted(spec.required_inputs)}")
     if unknown:
         raise InputError(f"stage {spec.name!r} has no input(s) {unknown}", hint=f"it takes {sorted(spec.inputs)}")
+    for name, ref in job.inputs.items():  # both become a path in the work dir: never a way out of it
+        for what, text in (("input name", name), (f"input {name}: file name", ref.name)):
+            if text is not None and (problem := name_problem(text)) is not None:
+                raise InputError(f"{what} {text!r} {problem}", hint="name inputs with plain file names")
     return spec, params
 
 
@@ -54,10 +60,20 @@ def cached_result(store: ArtifactStore, key: str) -> StageResult | None:
     record = store.get_record(f"cache/{key}.json")
     if record is None:
         return None
-    result = StageResult.model_validate_json(record)
-    if all(store.exists(ref) for ref in result.outputs.values()):
-        return result
-    return None
+    try:
+        result = StageResult.model_validate_json(record)
+    except ValueError:
+        log.warning("cache record %s is unreadable: the stage runs again", key[:12])
+        return None
+    try:  # a hit is served only when every output's bytes still match their hash
+        for ref in result.outputs.values():
+            store.verify(ref)
+    except NotFoundError:
+        return None
+    except CorruptObject as error:
+        log.warning("cache hit of %s not served: %s", result.stage, error.message)
+        return None
+    return result
 
 
 def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = None,
@@ -82,7 +98,8 @@ def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = No
     try:
         local_inputs: dict[str, Path] = {}
         for name, ref in job.inputs.items():
-            local_inputs[name] = store.materialize(ref, work_dir / "inputs" / name / (ref.name or name))
+            local_inputs[name] = store.materialize(
+                ref, confined(work_dir / "inputs", f"{name}/{ref.name or name}", f"input {name}"))
         context = StageContext(stage=spec.name, inputs=local_inputs, work_dir=work_dir,
                                progress=Progress(spec.name, show_bar=show_bar, listener=progress_listener),
                                log=logging.getLogger(f"roomflow.{spec.name}"))
@@ -105,6 +122,12 @@ def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = No
         kind, message = "transient", str(error)
     except RoomflowError as error:
         kind, message = "input", str(error)
+    except OSError as error:
+        if error.errno not in (errno.ENOSPC, errno.EDQUOT):
+            log.exception("stage %s failed", spec.name)
+            kind, message = "internal", f"{type(error).__name__}: {error}"
+        else:  # disk full while the stage wrote its files: retry (elsewhere, or once space is freed)
+            kind, message = "transient", f"no space left on the device: {error.filename or work_dir}"
     except Exception as error:  # noqa: BLE001 - reported as an internal failure with its type
         log.exception("stage %s failed", spec.name)
         kind, message = "internal", f"{type(error).__name__}: {error}"

@@ -16,6 +16,7 @@ import time
 from collections.abc import Coroutine
 from typing import Any, TypeVar
 
+from roomflow.core.bus.auth import connect_nats
 from roomflow.core.bus.subjects import (
     JOBS_STREAM, RESULTS_STREAM, ensure_streams, job_subject, progress_subject, result_subject,
 )
@@ -36,17 +37,8 @@ async def connect(nats_url: str, wait_s: float = 30.0):
     Waits at most wait_s seconds for the first connection (nats-py alone would retry for minutes);
     once connected, it reconnects for as long as it takes (results of hour-long jobs still arrive).
     """
-    import nats
-
-    try:
-        nc = await asyncio.wait_for(nats.connect(nats_url, name="roomflow-client", connect_timeout=5,
-                                                 max_reconnect_attempts=-1), timeout=wait_s)
-    except asyncio.TimeoutError:
-        raise RoomflowError(f"cannot connect to NATS at {nats_url} within {wait_s:.0f} s",
-                            hint="check the URL and that nats-server runs with JetStream (-js)") from None
-    except Exception as error:  # noqa: BLE001 - one clear line
-        raise RoomflowError(f"cannot connect to NATS at {nats_url}: {error}",
-                            hint="check the URL and that nats-server runs with JetStream (-js)") from None
+    nc = await connect_nats(nats_url, "roomflow-client", wait_s, log,
+                            hint="check the URL and that nats-server runs with JetStream (-js)")
     js = nc.jetstream()
     await ensure_streams(js)
     return nc, js

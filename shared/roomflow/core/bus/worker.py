@@ -32,6 +32,7 @@ from typing import Any, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from roomflow.core.bus.auth import connect_nats
 from roomflow.core.bus.metrics import WorkerMetrics
 from roomflow.core.bus.subjects import (
     DEAD_STREAM, JOBS_STREAM, consumer_name, dead_subject, ensure_streams, job_subject, max_deliveries_advisory,
@@ -41,6 +42,7 @@ from roomflow.core.contracts.job import StageJob, StageResult, utc_now
 from roomflow.core.contracts.loading import describe_validation_error
 from roomflow.core.errors import InputError, RoomflowError, StoreError
 from roomflow.core.execute import execute_job
+from roomflow.core.redact import mask_url
 from roomflow.core.stages import get_stage
 
 log = logging.getLogger("roomflow.core.bus.worker")
@@ -148,32 +150,15 @@ class Worker:
     # --- lifecycle ----------------------------------------------------------------------
     async def connect(self) -> bool:
         """Connect, create the streams and this stage's consumer; False when stopped while connecting."""
-        import nats
         from nats.js.api import AckPolicy, ConsumerConfig, DeliverPolicy
 
-        async def on_error(error: Exception) -> None:
-            log.warning("NATS: %s", error)
-
         # nats-py retries the first connection forever: bound it, and let SIGTERM end the wait
-        connecting = asyncio.ensure_future(nats.connect(
-            self.config.nats_url, name=f"roomflow-worker-{self.spec.name}", error_cb=on_error,
-            max_reconnect_attempts=-1, connect_timeout=5, allow_reconnect=True))
-        stop_wait = asyncio.ensure_future(self.stopping.wait())
-        done, _ = await asyncio.wait({connecting, stop_wait}, timeout=self.config.connect_wait_s,
-                                     return_when=asyncio.FIRST_COMPLETED)
-        stop_wait.cancel()
-        if connecting not in done:
-            connecting.cancel()
-            if self.stopping.is_set():
-                return False
-            raise RoomflowError(f"cannot connect to NATS at {self.config.nats_url} within "
-                                f"{self.config.connect_wait_s:.0f} s",
-                                hint="check --nats and that nats-server runs with JetStream (-js)")
-        try:
-            self.nc = connecting.result()
-        except Exception as error:  # noqa: BLE001 - turned into one clear line
-            raise RoomflowError(f"cannot connect to NATS at {self.config.nats_url}: {error}",
-                                hint="check --nats and that nats-server runs with JetStream (-js)") from None
+        self.nc = await connect_nats(self.config.nats_url, f"roomflow-worker-{self.spec.name}",
+                                     self.config.connect_wait_s, log, stopping=self.stopping,
+                                     hint="check --nats (and --connect-wait) and that nats-server runs with "
+                                          "JetStream (-js)")
+        if self.nc is None:
+            return False
         self.js = self.nc.jetstream()
         await ensure_streams(self.js)
         durable = consumer_name(self.spec.name)
@@ -193,7 +178,7 @@ class Worker:
         self.advisories = await self.nc.subscribe(max_deliveries_advisory(JOBS_STREAM, durable), queue=durable,
                                                   cb=self._on_max_deliveries)
         log.info("worker %s serving stage %r from %s (consumer %s, ack_wait %.1f s, heartbeat %.1f s)",
-                 self.hostname, self.spec.name, self.config.nats_url, durable, self.config.ack_wait_s,
+                 self.hostname, self.spec.name, mask_url(self.config.nats_url), durable, self.config.ack_wait_s,
                  self.config.heartbeat_s)
         return True
 
@@ -259,6 +244,7 @@ class Worker:
             return
         if job.stage != stage:
             text = f"job {job.job_id} is for stage {job.stage!r} but came on {job_subject(stage)}"
+            log.error("job %s dead-lettered (wrong-stage): %s", job.job_id, text)
             await self.dead_letter(message, "wrong-stage", text, job.job_id, job.run_id)
             await self.publish_result(StageResult(job_id=job.job_id, run_id=job.run_id, stage=job.stage, ok=False,
                                                   error=text, error_kind="input", worker=self.hostname))
@@ -432,14 +418,15 @@ async def serve(config: WorkerConfig, store=None, metrics: WorkerMetrics | None 
 
 def run_worker(stage: str, nats_url: str, store_url: str, metrics_port: int = 0, ack_wait_s: float = 60.0,
                max_deliver: int = 5, heartbeat_s: float = 10.0, work_root: str | Path | None = None,
-               metrics_host: str = "127.0.0.1") -> int:
+               metrics_host: str = "127.0.0.1", connect_wait_s: float = 60.0) -> int:
     """Entry point of ``roomflow worker``: serve one stage until SIGTERM; 0 on a clean stop."""
     if heartbeat_s >= ack_wait_s:
         raise InputError(f"--heartbeat ({heartbeat_s} s) must be shorter than --ack-wait ({ack_wait_s} s)",
                          hint="e.g. --heartbeat 10 --ack-wait 60, or JetStream redelivers running jobs")
     config = WorkerConfig(stage=stage, nats_url=nats_url, store_url=store_url, metrics_port=metrics_port,
                           ack_wait_s=ack_wait_s, max_deliver=max_deliver, heartbeat_s=heartbeat_s,
-                          work_root=Path(work_root) if work_root else None, metrics_host=metrics_host)
+                          work_root=Path(work_root) if work_root else None, metrics_host=metrics_host,
+                          connect_wait_s=connect_wait_s)
     asyncio.run(serve(config))
     log.info("worker for %r stopped", stage)
     return 0

@@ -7,6 +7,8 @@ from enum import StrEnum
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from roomflow.core.contracts.paths import name_problem
+
 SHA256_PATTERN = re.compile(r"^[0-9a-f]{64}$")
 
 
@@ -51,6 +53,14 @@ class ArtifactRef(BaseModel):
     def _check_sha(cls, value: str) -> str:
         if not SHA256_PATTERN.match(value):
             raise ValueError("must be 64 lowercase hex characters (a SHA-256 digest)")
+        return value
+
+    @field_validator("name")
+    @classmethod
+    def _check_name(cls, value: str | None) -> str | None:
+        """The name becomes a file name when materialised: one safe name, never a path."""
+        if value is not None and (problem := name_problem(value)) is not None:
+            raise ValueError(f"file name {problem}")
         return value
 
     @property

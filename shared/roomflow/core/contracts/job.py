@@ -5,9 +5,10 @@ from __future__ import annotations
 from datetime import datetime, timezone
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from roomflow.core.contracts.artifact import ArtifactRef
+from roomflow.core.contracts.paths import name_problem
 
 
 def utc_now() -> datetime:
@@ -25,6 +26,15 @@ class StageJob(BaseModel):
     inputs: dict[str, ArtifactRef] = Field(default_factory=dict, description="Input name -> artifact")
     params: dict[str, Any] = Field(default_factory=dict, description="Stage params (validated by the stage's model)")
     created_at: datetime = Field(default_factory=utc_now)
+
+    @field_validator("inputs")
+    @classmethod
+    def _input_names(cls, value: dict[str, ArtifactRef]) -> dict[str, ArtifactRef]:
+        """Input names become folder names in the worker's work dir: one safe name each."""
+        for name in value:
+            if (problem := name_problem(name)) is not None:
+                raise ValueError(f"input name {name!r} {problem}")
+        return value
 
 
 class StageResult(BaseModel):

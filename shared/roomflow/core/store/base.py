@@ -1,18 +1,66 @@
-"""The artifact store interface: content-addressed objects plus small named records."""
+"""The artifact store interface: content-addressed objects plus small named records.
+
+Safety rules every adapter inherits: a path from a tree manifest or a record name is a safe
+relative path that stays inside its destination (InputError otherwise, before a byte is
+written); objects are immutable: materialising one writes a fresh copy (never a link a user
+could edit through) and checks its SHA-256, as does serving a cache hit; an object whose bytes
+no longer match its name is moved to ``quarantine/`` and reported as :class:`CorruptObject`.
+A failed write leaves no temporary file and is a retryable :class:`StoreWriteError`.
+"""
 
 from __future__ import annotations
 
+import errno
+import hashlib
 import json
 import os
-import shutil
 import tempfile
+import time
 from abc import ABC, abstractmethod
 from pathlib import Path
-from typing import BinaryIO
+from typing import BinaryIO, Literal
+
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from roomflow.core.contracts.artifact import ArtifactRef, MediaType
-from roomflow.core.errors import InputError, NotFoundError
+from roomflow.core.contracts.loading import describe_validation_error
+from roomflow.core.contracts.paths import confined, path_problem, safe_relative
+from roomflow.core.errors import InputError, NotFoundError, StoreError
 from roomflow.core.hashing import CHUNK_BYTES, sha256_bytes, sha256_file
+
+
+class CorruptObject(StoreError):
+    """A stored object's bytes do not match its SHA-256 name (edited or damaged): it was quarantined."""
+
+
+class StoreWriteError(StoreError):
+    """Writing to the store (or materialising from it) failed, e.g. disk full; may pass on retry."""
+
+
+def write_failure(error: OSError, where: str) -> StoreWriteError:
+    """One line for an OSError while writing ``where`` (disk full gets its own fix)."""
+    if error.errno in (errno.ENOSPC, errno.EDQUOT):
+        return StoreWriteError(f"no space left on the device while writing {where}",
+                               hint="free disk space (or raise the quota) and run again: finished stages are cached")
+    reason = error.strerror or str(error) or type(error).__name__
+    return StoreWriteError(f"cannot write {where}: {reason}", hint="check the folder's permissions and free space")
+
+
+class TreeManifest(BaseModel):
+    """A TREE artifact's bytes: relative member path -> member ref."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    kind: Literal["tree"]
+    members: dict[str, ArtifactRef]
+
+    @field_validator("members")
+    @classmethod
+    def _safe_members(cls, value: dict[str, ArtifactRef]) -> dict[str, ArtifactRef]:
+        for member in value:
+            if (problem := path_problem(member)) is not None:
+                raise ValueError(f"member path {member!r} {problem}")
+        return value
 
 _MEDIA_BY_SUFFIX = {
     ".json": MediaType.JSON, ".npy": MediaType.NPY, ".mp4": MediaType.MP4, ".png": MediaType.PNG,
@@ -62,12 +110,55 @@ class ArtifactStore(ABC):
     def _delete_key(self, key: str) -> None: ...
 
     def _fetch_key_to(self, key: str, destination: Path) -> None:
-        """Copy key's bytes to a local file atomically (adapters may link instead)."""
-        destination.parent.mkdir(parents=True, exist_ok=True)
+        """Copy an object's bytes to a new local file atomically, checking them against its SHA-256.
+
+        The copy is the caller's own file: editing it never changes the store. A mismatch
+        quarantines the object and raises CorruptObject; no partial file is left behind.
+        """
+        expected = key.rsplit("/", 1)[-1]
+        try:
+            destination.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise write_failure(error, str(destination.parent)) from None
         temporary = destination.with_name(f".{destination.name}.{os.getpid()}.part")
-        with self._open_key(key) as source, open(temporary, "wb") as target:
-            shutil.copyfileobj(source, target, CHUNK_BYTES)
-        temporary.replace(destination)
+        digest = hashlib.sha256()
+        try:
+            with self._open_key(key) as source, open(temporary, "wb") as target:
+                while chunk := source.read(CHUNK_BYTES):
+                    digest.update(chunk)
+                    target.write(chunk)
+            if key.startswith("objects/") and digest.hexdigest() != expected:
+                raise self._corrupt(key, digest.hexdigest())
+            if destination.is_symlink():
+                destination.unlink()
+            os.replace(temporary, destination)
+        except OSError as error:
+            raise write_failure(error, str(destination)) from None
+        finally:
+            temporary.unlink(missing_ok=True)
+
+    def _quarantine_key(self, key: str) -> str:
+        """Move an object out of ``objects/`` into ``quarantine/``; returns the new key."""
+        target = f"quarantine/{key.rsplit('/', 1)[-1]}.{time.time_ns()}"
+        with tempfile.TemporaryDirectory() as folder:
+            copy = Path(folder) / "object"
+            with self._open_key(key) as source, open(copy, "wb") as sink:
+                while chunk := source.read(CHUNK_BYTES):
+                    sink.write(chunk)
+            self._put_key_from_file(target, copy)
+        self._delete_key(key)
+        return target
+
+    def _corrupt(self, key: str, actual: str) -> CorruptObject:
+        """Quarantine a mismatching object and describe it."""
+        try:
+            where = self._quarantine_key(key)
+        except (OSError, StoreError) as error:
+            where = f"(not quarantined: {error})"
+        return CorruptObject(f"artifact store {self.url}: object {key} was modified (its bytes hash to "
+                             f"{actual[:12]}...): moved to {where}",
+                             hint="run again: the stage that produced it re-runs (never edit files inside the "
+                                  "store; edit the copies in your output folder)")
 
     # --- objects ------------------------------------------------------------------------
     def put_file(self, path: Path | str, media_type: str | None = None, name: str | None = None) -> ArtifactRef:
@@ -83,15 +174,18 @@ class ArtifactStore(ABC):
                            media_type=media_type or guess_media_type(path), name=name or path.name)
 
     def put_bytes(self, data: bytes, media_type: str = MediaType.BINARY, name: str | None = None) -> ArtifactRef:
-        with tempfile.NamedTemporaryFile(delete=False) as handle:
-            handle.write(data)
+        path = _temporary_file(data)
         try:
-            return self.put_file(Path(handle.name), media_type=media_type, name=name or "blob")
+            return self.put_file(path, media_type=media_type, name=name or "blob")
         finally:
-            os.unlink(handle.name)
+            path.unlink(missing_ok=True)
 
     def put_tree(self, directory: Path | str, name: str | None = None) -> ArtifactRef:
-        """Store every file under a directory; the tree manifest maps relative paths to refs."""
+        """Store every file under a directory; the tree manifest maps relative paths to refs.
+
+        The manifest names members by content only (sha256, size, media type, name), never by a
+        store URI, so a tree has the same sha256 (and its consumers the same cache keys) in every store.
+        """
         directory = Path(directory)
         if not directory.is_dir():
             raise InputError(f"cannot store {directory}: not a directory")
@@ -99,18 +193,17 @@ class ArtifactStore(ABC):
         total = 0
         for path in sorted(p for p in directory.rglob("*") if p.is_file()):
             ref = self.put_file(path)
-            members[path.relative_to(directory).as_posix()] = ref.model_dump(mode="json")
+            members[path.relative_to(directory).as_posix()] = ref.model_dump(mode="json", exclude={"uri"})
             total += ref.size
         manifest = json.dumps({"kind": "tree", "members": members}, sort_keys=True, indent=1).encode()
         sha256 = sha256_bytes(manifest)
         key = object_key(sha256)
         if not self._has_key(key):
-            with tempfile.NamedTemporaryFile(delete=False) as handle:
-                handle.write(manifest)
+            temporary = _temporary_file(manifest)
             try:
-                self._put_key_from_file(key, Path(handle.name))
+                self._put_key_from_file(key, temporary)
             finally:
-                os.unlink(handle.name)
+                temporary.unlink(missing_ok=True)
         return ArtifactRef(uri=self._uri(key), sha256=sha256, size=total, media_type=MediaType.TREE,
                            name=name or directory.name)
 
@@ -118,41 +211,87 @@ class ArtifactStore(ABC):
         return self._has_key(object_key(ref.sha256))
 
     def open(self, ref: ArtifactRef) -> BinaryIO:
-        """Stream an object's bytes."""
+        """Stream an object's bytes (unchecked: use get_bytes, materialize or verify for checked reads)."""
         return self._open_key(object_key(ref.sha256))
 
     def get_bytes(self, ref: ArtifactRef) -> bytes:
-        with self.open(ref) as handle:
-            return handle.read()
+        """An object's bytes, checked against its SHA-256 (CorruptObject on a mismatch)."""
+        key = object_key(ref.sha256)
+        with self._open_key(key) as handle:
+            data = handle.read()
+        if (actual := sha256_bytes(data)) != ref.sha256:
+            raise self._corrupt(key, actual)
+        return data
+
+    def verify(self, ref: ArtifactRef) -> None:
+        """Check an object (and every member of a tree) against its SHA-256, streaming.
+
+        NotFoundError if one is missing; CorruptObject (the object quarantined) if one was modified.
+        """
+        members = self.tree_members(ref).values() if ref.is_tree else [ref]
+        for member in members:
+            key = object_key(member.sha256)
+            digest = hashlib.sha256()
+            with self._open_key(key) as handle:
+                while chunk := handle.read(CHUNK_BYTES):
+                    digest.update(chunk)
+            if digest.hexdigest() != member.sha256:
+                raise self._corrupt(key, digest.hexdigest())
 
     def tree_members(self, ref: ArtifactRef) -> dict[str, ArtifactRef]:
+        """A tree's members by safe relative path, as refs into this store.
+
+        InputError for a manifest that is not a tree or names a path outside the tree.
+        """
         if not ref.is_tree:
             raise InputError(f"artifact {ref.name or ref.sha256[:12]} is not a directory (tree)")
-        manifest = json.loads(self.get_bytes(ref))
-        return {path: ArtifactRef.model_validate(member) for path, member in manifest["members"].items()}
+        source = f"tree manifest {ref.name or ref.sha256[:12]}"
+        try:
+            document = json.loads(self.get_bytes(ref))
+            members = document.get("members") if isinstance(document, dict) else None
+            if isinstance(members, dict):  # members point into this store, whichever store wrote them
+                document["members"] = {path: {**member, "uri": self._uri(object_key(str(member.get("sha256"))))}
+                                       if isinstance(member, dict) else member for path, member in members.items()}
+            manifest = TreeManifest.model_validate(document)
+        except ValueError as error:
+            text = describe_validation_error(error, source) if isinstance(error, ValidationError) else \
+                f"{source}: not JSON: {error}"
+            raise InputError(text, hint="a tree manifest maps relative paths inside the tree to refs") from None
+        return {safe_relative(path, f"{source}: member"): member for path, member in manifest.members.items()}
 
     def materialize(self, ref: ArtifactRef, destination: Path | str) -> Path:
-        """Make the artifact available as a local file (or directory for a tree) at destination."""
+        """Write the artifact as a new local file (or directory for a tree) at destination.
+
+        Files are copies checked against their SHA-256: editing them never changes the store.
+        A tree member whose path would leave ``destination`` is refused before anything is written.
+        """
         destination = Path(destination)
         if ref.is_tree:
-            destination.mkdir(parents=True, exist_ok=True)
-            for relative, member in self.tree_members(ref).items():
-                self._fetch_key_to(object_key(member.sha256), destination / relative)
+            members = self.tree_members(ref)
+            label = f"tree {ref.name or ref.sha256[:12]}: member"
+            try:
+                destination.mkdir(parents=True, exist_ok=True)
+            except OSError as error:
+                raise write_failure(error, str(destination)) from None
+            for relative in members:  # every member checked before a byte is written
+                confined(destination, relative, label)
+            for relative, member in members.items():  # and again as written (a link may appear meanwhile)
+                self._fetch_key_to(object_key(member.sha256), confined(destination, relative, label))
             return destination
         self._fetch_key_to(object_key(ref.sha256), destination)
         return destination
 
     # --- records (cache index, run manifests): small JSON documents under a name ---------
     def put_record(self, name: str, data: bytes) -> None:
-        with tempfile.NamedTemporaryFile(delete=False) as handle:
-            handle.write(data)
+        key = _record_key(name)
+        temporary = _temporary_file(data)
         try:
-            self._put_key_from_file(f"records/{name}", Path(handle.name))
+            self._put_key_from_file(key, temporary)
         finally:
-            os.unlink(handle.name)
+            temporary.unlink(missing_ok=True)
 
     def get_record(self, name: str) -> bytes | None:
-        key = f"records/{name}"
+        key = _record_key(name)
         if not self._has_key(key):
             return None
         try:
@@ -169,7 +308,24 @@ class ArtifactStore(ABC):
         return [key.rsplit("/", 1)[-1] for key in self._list_keys("objects/")]
 
     def delete_record(self, name: str) -> None:
-        self._delete_key(f"records/{name}")
+        self._delete_key(_record_key(name))
+
+
+def _record_key(name: str) -> str:
+    return f"records/{safe_relative(name, 'record name')}"
+
+
+def _temporary_file(data: bytes) -> Path:
+    """A local temporary file holding data; StoreWriteError (nothing left behind) if the disk is full."""
+    handle = tempfile.NamedTemporaryFile(delete=False, prefix="roomflow-", suffix=".part")
+    path = Path(handle.name)
+    try:
+        with handle:
+            handle.write(data)
+    except OSError as error:
+        path.unlink(missing_ok=True)
+        raise write_failure(error, f"a temporary file in {path.parent}") from None
+    return path
 
 
 def open_store(url: str | Path) -> ArtifactStore:

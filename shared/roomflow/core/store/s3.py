@@ -8,13 +8,20 @@ its upload completes, so readers never see half an object.
 
 from __future__ import annotations
 
+import logging
 import os
+import re
 from pathlib import Path
 from typing import BinaryIO
 from urllib.parse import urlsplit
 
-from roomflow.core.errors import NotFoundError, StoreError
+from roomflow.core.contracts.paths import safe_relative
+from roomflow.core.errors import InputError, NotFoundError, StoreError
+from roomflow.core.redact import mask_url
 from roomflow.core.store.base import ArtifactStore
+
+#: S3 bucket naming rules: 3-63 lowercase letters, digits, dots and hyphens, starting and ending alphanumeric
+BUCKET_PATTERN = re.compile(r"^[a-z0-9][a-z0-9.-]{1,61}[a-z0-9]$")
 
 #: multipart upload part size (x10000 parts = 80 GiB max object); minio holds about five parts
 #: in memory at once while uploading (~40 MiB), whatever the file size
@@ -55,6 +62,34 @@ def _http_client():
         retries=urllib3.Retry(total=3, backoff_factor=0.2, status_forcelist=[500, 502, 503, 504]))
 
 
+class _QuietRetries(logging.Filter):
+    """urllib3 logs a warning per retried connection; the one StoreError that follows says it all."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("Retrying") or logging.getLogger("roomflow").isEnabledFor(logging.DEBUG)
+
+
+logging.getLogger("urllib3.connectionpool").addFilter(_QuietRetries())
+
+
+def _root_reason(error: BaseException) -> str:
+    """The innermost cause of a connection failure in a few words (urllib3 nests three reprs deep)."""
+    seen = 0
+    while seen < 10:
+        seen += 1
+        inner = getattr(error, "reason", None) or error.__cause__ or error.__context__
+        if not isinstance(inner, BaseException) or inner is error:
+            break
+        error = inner
+    text = str(error)
+    if isinstance(error, OSError) and error.strerror:
+        return error.strerror.lower()
+    match = re.search(r"\[Errno -?\d+\] ([^')\]]+)", text)
+    if match:
+        return match.group(1).strip().lower()
+    return text.split(": ")[-1].strip() or type(error).__name__
+
+
 class S3Store(ArtifactStore):
     def __init__(self, endpoint: str, bucket: str, prefix: str = "", secure: bool = False,
                  access_key: str | None = None, secret_key: str | None = None, region: str | None = None) -> None:
@@ -70,15 +105,35 @@ class S3Store(ArtifactStore):
 
     @classmethod
     def from_url(cls, url: str) -> "S3Store":
-        parts = urlsplit(url)
+        """Parse ``s3+http(s)://HOST:PORT/BUCKET[/PREFIX]``; InputError (secrets masked) for a bad one."""
+        shown = mask_url(url)
+        try:
+            parts = urlsplit(url)
+            port = parts.port
+        except ValueError as error:
+            raise InputError(f"store URL {shown} is malformed: {error}",
+                             hint="write it as s3+http://HOST:PORT/BUCKET[/PREFIX]") from None
+        if parts.username is not None or parts.password is not None:
+            raise InputError(f"store URL {shown} carries credentials",
+                             hint="drop them from the URL (it is logged and recorded) and set ROOMFLOW_S3_ACCESS_KEY "
+                                  "and ROOMFLOW_S3_SECRET_KEY instead")
         path = parts.path.strip("/")
-        if not parts.netloc or not path:
-            raise StoreError(f"store URL {url!r} must name an endpoint and a bucket",
+        if not parts.hostname or not path:
+            raise InputError(f"store URL {shown} must name an endpoint and a bucket",
                              hint="write it as s3+http://HOST:PORT/BUCKET[/PREFIX]")
         bucket, _, prefix = path.partition("/")
+        if not BUCKET_PATTERN.match(bucket) or ".." in bucket:
+            raise InputError(f"store URL {shown}: {bucket!r} is not a valid S3 bucket name",
+                             hint="bucket names are 3-63 lowercase letters, digits, '.' and '-', "
+                                  "starting and ending with a letter or digit")
+        if prefix:
+            prefix = safe_relative(prefix, f"store URL {shown}: prefix")
         access = os.environ.get("ROOMFLOW_S3_ACCESS_KEY") or os.environ.get("AWS_ACCESS_KEY_ID")
         secret = os.environ.get("ROOMFLOW_S3_SECRET_KEY") or os.environ.get("AWS_SECRET_ACCESS_KEY")
-        return cls(parts.netloc, bucket, prefix, secure=parts.scheme == "s3+https",
+        endpoint = parts.hostname if port is None else f"{parts.hostname}:{port}"
+        if ":" in parts.hostname:  # IPv6 literal
+            endpoint = f"[{parts.hostname}]" + (f":{port}" if port is not None else "")
+        return cls(endpoint, bucket, prefix, secure=parts.scheme == "s3+https",
                    access_key=access, secret_key=secret)
 
     # --- errors -------------------------------------------------------------------------
@@ -97,7 +152,8 @@ class S3Store(ArtifactStore):
                                      hint="re-run the stage that produces it")
             return StoreError(f"S3 at {self.url}: {error.code}: {error.message}")
         if isinstance(error, (ConnectionError, OSError)) or "MaxRetryError" in type(error).__name__:
-            return StoreError(f"cannot reach S3 at {self.url}: {error}", hint="check the endpoint and that the server runs")
+            return StoreError(f"cannot reach S3 at {self.url}: {_root_reason(error)}",
+                              hint="check the endpoint and that the server runs")
         return error
 
     def _check_bucket(self) -> None:
@@ -110,6 +166,7 @@ class S3Store(ArtifactStore):
                              hint=f"create the bucket {self.bucket!r} or point --store at an existing one")
 
     def _full(self, key: str) -> str:
+        key = safe_relative(key, "store key")
         return f"{self.prefix}/{key}" if self.prefix else key
 
     # --- primitives ---------------------------------------------------------------------
