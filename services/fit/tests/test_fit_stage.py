@@ -77,13 +77,28 @@ def _write(folder: Path, category: str, points: np.ndarray, labels: np.ndarray) 
     return folder
 
 
+def test_nothing_left_is_the_shell_alone_with_warnings(tmp_path):
+    """Every point dropped and lift's warning passed on: fit writes the shell, no object, one line per loss."""
+    folder = _write(tmp_path / "i", "chair", np.random.default_rng(0).uniform(0, 1, size=(10, 3)), np.full(10, -1))
+    lift_line = "lift: category 'table' lifted to no points (3 masks, 0 points reached tau_mv=5)"
+    (folder / "warnings.json").write_text(json.dumps([lift_line]))
+    cloud = tmp_path / "cloud.npy"
+    save_cloud(cloud, make_cloud(room_cloud(RoomShell(size=(3.0, 3.5, 2.5)), spacing_m=0.04).astype(np.float32)))
+    ctx = StageContext("fit", {"instances": folder, "cloud": cloud}, tmp_path / "work", Progress("fit", False),
+                       logging.getLogger("test"))
+    outputs = get_stage("fit").func(ctx, FitParams())
+    scene = Scene.model_validate_json(outputs["scene"].read_text())
+    assert scene.objects == [] and abs(scene.shell.size[0] - 3.0) < 0.05 and scene.monitors
+    assert scene.warnings[0] == lift_line and len(scene.warnings) == 3
+    assert "no chair (0 chair fragments" in scene.warnings[1] and "no table" in scene.warnings[2]
+    assert ctx.figures["warnings"] == 3
+
+
 @pytest.mark.parametrize("case, message", [
-    ("empty", "empty"), ("nan", "NaN"), ("unknown", "no template or rule"), ("missing", "instances.json")])
+    ("nan", "NaN"), ("unknown", "no template or rule"), ("missing", "instances.json")])
 def test_bad_inputs_raise_input_errors(tmp_path, case, message):
     points = np.random.default_rng(0).uniform(0, 1, size=(100, 3))
-    if case == "empty":
-        folder = _write(tmp_path / "i", "chair", points, np.full(100, -1))
-    elif case == "nan":
+    if case == "nan":
         points[7] = np.nan
         folder = _write(tmp_path / "i", "chair", points, np.zeros(100))
     elif case == "unknown":

@@ -127,3 +127,15 @@ def test_missing_category_is_an_error(tmp_path):
     with pytest.raises(InputError, match="table"):
         instance(stage_context("instance", {"lifted": _lifted_folder(tmp_path, points)}, tmp_path / "w"),
                  InstanceParams(categories=["table"]))
+
+
+def test_an_empty_category_passes_lift_warnings_on(tmp_path):
+    """A category lift left empty comes out with no instance, and lift's warning lines reach warnings.json."""
+    lifted = _lifted_folder(tmp_path, _chair_points(1.0, np.random.default_rng(2), leg_gap=0.0)[0])
+    np.savez(lifted / "table.npz", points=np.zeros((0, 3), np.float32), colors=np.zeros((0, 3), np.uint8))
+    line = "lift: category 'table' lifted to no points (no masks in any view)"
+    (lifted / "lift.json").write_text(json.dumps({"empty": ["table"], "warnings": [line]}))
+    out = instance(stage_context("instance", {"lifted": lifted}, tmp_path / "w"), InstanceParams())["instances"]
+    assert json.loads((out / "warnings.json").read_text()) == [line]
+    document = json.loads((out / "instances.json").read_text())
+    assert document["table"]["instances"] == [] and len(document["chair"]["instances"]) >= 1

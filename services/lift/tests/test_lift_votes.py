@@ -137,11 +137,20 @@ def test_a_cloud_outside_every_frustum_is_an_error(case, tmp_path):
                                     "masks": masks}, tmp_path), LiftParams())
 
 
-def test_an_empty_required_category_is_an_error(case, tmp_path):
+def test_an_empty_category_is_a_warning_never_an_abort(case, tmp_path):
+    """A category no point reaches (a cloud category, and a ceiling one whose rule the old warning looked up
+    in the cloud rules: KeyError 'vent') comes out empty with one warning line in lift.json."""
     case, masks = case
-    with pytest.raises(InputError, match="chair.*no points"):
-        _lift(case, masks, tmp_path, rules={**LiftParams().rules,
-                                            "chair": {"patch_px": 32, "sigma": 0.75, "tau_mv": 10_000}})
+    rules = {**LiftParams().rules, "chair": {"patch_px": 32, "sigma": 0.75, "tau_mv": 10_000},
+             "vent": {"patch_px": 48, "sigma": 1.25, "tau_mv": 10_000, "surface": "ceiling"}}
+    categories = [c for c in ("chair", "table", "vent") if c in read_index(masks).categories]
+    out, ctx = _lift(case, masks, tmp_path, rules=rules, categories=categories)
+    summary = json.loads((out["lifted"] / "lift.json").read_text())
+    empty = [c for c in ("chair", "vent") if c in categories]
+    assert summary["empty"] == empty and len(summary["warnings"]) == len(empty)
+    assert "'chair' lifted to no points" in summary["warnings"][0] and "tau_mv=10000" in summary["warnings"][0]
+    assert len(np.load(out["lifted"] / "chair.npz")["points"]) == 0
+    assert summary["categories"]["table"]["points"] > 0 and ctx.figures["empty_categories"] == len(empty)
     with pytest.raises(InputError, match="not in the mask set"):
         _lift(case, masks, tmp_path / "b", categories=["sofa"])
     assert "person" in read_index(masks).categories

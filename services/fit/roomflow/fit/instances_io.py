@@ -50,7 +50,8 @@ def recover_dropped(points: np.ndarray, colors: np.ndarray, voxel_m: float, firs
 
 def load_instances(folder: Path, recover: bool = True, recover_min_points: int = 30) -> dict[str, CategoryInstances]:
     """Every category's instances as fragments (one per instance id), plus (``recover``) the
-    components of the points the instance stage dropped. InputError on bad input."""
+    components of the points the instance stage dropped (a category may have none: the scene is then
+    the shell without it). InputError on bad input."""
     folder = Path(folder)
     index_path = folder / "instances.json"
     if not index_path.is_file():
@@ -89,7 +90,14 @@ def load_instances(folder: Path, recover: bool = True, recover_min_points: int =
             first = int(labels.max()) + 1 if (~dropped).any() else 0
             fragments += recover_dropped(points[dropped], colors[dropped], float(voxel), first, recover_min_points)
         result[category] = CategoryInstances(category, fragments, float(spacing) if spacing else None)
-    if not any(c.fragments for c in result.values()):
-        raise InputError(f"fit: the instance set in {folder} is empty (no labelled points in any category)",
-                         hint="check the segment / lift / instance stages: no object was found")
     return result
+
+
+def upstream_warnings(folder: Path) -> list[str]:
+    """The warning lines the instance stage passed on (``warnings.json``: lift's empty categories), [] if none."""
+    path = Path(folder) / "warnings.json"
+    try:
+        lines = json.loads(path.read_text()) if path.is_file() else []
+    except (OSError, json.JSONDecodeError):
+        return [f"fit: {path.name} in the instance folder is not readable JSON"]
+    return [str(line) for line in lines] if isinstance(lines, list) else []

@@ -10,7 +10,7 @@ import numpy as np
 
 from roomflow.core.contracts.scene import Scene
 from roomflow.core.errors import InputError
-from roomflow.fit.instances_io import load_instances
+from roomflow.fit.instances_io import load_instances, upstream_warnings
 from roomflow.fit.fit_scene import FitParams, FitReport, fit_scene
 from roomflow.fit.shell import fit_shell
 from roomflow.core.formats.cloud import open_cloud, xyz_of
@@ -39,6 +39,18 @@ def summary_of(scene: Scene, report: FitReport) -> dict:
             "shell": scene.shell.model_dump(), "table": "\n".join(lines)}
 
 
+def missing_furniture(scene: Scene, instances: dict) -> list[str]:
+    """One line per furniture category (chair, table) the scene has no object of, with what fit got."""
+    lines = []
+    for category in ("chair", "table"):
+        if not any(o.category == category for o in scene.objects):
+            got = instances.get(category)
+            fragments = len(got.fragments) if got is not None else 0
+            lines.append(f"fit: the scene has no {category} ({fragments} {category} fragments reached fit); "
+                         f"add them in the editor or re-capture with denser frames")
+    return lines
+
+
 def write_stls(scene: Scene, folder: Path) -> Path:
     """One STL per object (room frame) and furniture.stl with all of them."""
     import trimesh
@@ -56,7 +68,7 @@ def write_stls(scene: Scene, folder: Path) -> Path:
     return folder
 
 
-@stage("fit", version="12", params=FitParams,
+@stage("fit", version="13", params=FitParams,
        inputs={"instances": "instance folder: <category>.npz + instances.json",
                "cloud": "the whole levelled dense cloud (room frame, metres), for the shell",
                "capture_meta": "optional capture manifest / metadata (name)"},
@@ -86,6 +98,10 @@ def fit(ctx: StageContext, params: FitParams) -> dict[str, Path]:
         except (OSError, json.JSONDecodeError, AttributeError):
             ctx.log.warning("fit: capture_meta %s is not readable JSON; ignored", meta_path)
     scene, report = fit_scene(instances, shell, params, ctx.progress, name=name)
+    warnings = upstream_warnings(ctx.inputs["instances"]) + missing_furniture(scene, instances)
+    scene = scene.model_copy(update={"warnings": warnings})
+    for line in warnings:
+        ctx.log.warning("%s", line)
     report.timings_s["shell"] = shell_time
     report.timings_s["total"] = time.perf_counter() - started
     summary = summary_of(scene, report)
@@ -97,6 +113,7 @@ def fit(ctx: StageContext, params: FitParams) -> dict[str, Path]:
     ctx.figures.update({f"count_{k}": v for k, v in summary["counts"].items()})
     ctx.figures["fit_time_s"] = round(report.timings_s["total"], 3)
     ctx.figures["low_confidence"] = sum("low_confidence" in o.flags for o in scene.objects)
+    ctx.figures["warnings"] = len(warnings)
     outputs = {"scene": scene_path, "summary": summary_path}
     if params.write_stl:
         outputs["stl"] = write_stls(scene, ctx.output_path("stl"))

@@ -4,7 +4,8 @@ Input ``lifted`` (lift stage folder). Output ``instances`` folder:
   ``<category>.npz``: ``points`` float32 (N,3), ``colors`` uint8 (N,3), ``labels`` int32 (N,)
                      instance id (0..K-1 by decreasing size) or -1 for dropped points;
   ``instances.json``: per category {voxel_size_m, voxel_rule, spacing_m, params, dropped_points,
-                     instances: [{id, points, bbox_min, bbox_max, merged_fragments, small}]}.
+                     instances: [{id, points, bbox_min, bbox_max, merged_fragments, small}]};
+  ``warnings.json``: a list of one-line warnings (lift's empty categories, passed on to fit's scene).
 
 Order of filtering (METHOD.md trap: a leg cut off by occlusion must survive to healing):
 ``min_points_stage`` = "after-merge" (default) attaches components under N_min to a big component
@@ -27,6 +28,8 @@ from roomflow.core.geometry.components import attach_fragments, median_spacing, 
 from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
+#: instance folder file: the warning lines of lift and instance (a list of strings), for the scene
+WARNINGS_NAME = "warnings.json"
 DEFAULT_MIN_POINTS = {"chair": 2048, "table": 1024, "vent": 256, "person": 2048}
 #: smallest visible surface of a real instance, m^2 (the density rule's N_min = area / spacing^2)
 DEFAULT_MIN_AREA_M2 = {"chair": 0.08, "table": 0.15, "vent": 0.03, "person": 0.1}
@@ -90,7 +93,7 @@ def separate(points: np.ndarray, params: InstanceParams, category: str) -> tuple
     return labels.astype(np.int32), record
 
 
-@stage("instance", version="2", params=InstanceParams, inputs={"lifted": "lift stage folder of <category>.npz"},
+@stage("instance", version="3", params=InstanceParams, inputs={"lifted": "lift stage folder of <category>.npz"},
        outputs={"instances": "folder: <category>.npz points/colors/labels + instances.json"})
 def instance(ctx: StageContext, params: InstanceParams) -> dict[str, Path]:
     """Separate each category's lifted points into instances by 26-connected voxel components."""
@@ -116,4 +119,13 @@ def instance(ctx: StageContext, params: InstanceParams) -> dict[str, Path]:
         document[category] = record
         ctx.figures[f"instances_{category}"] = len(record["instances"])
     (out / "instances.json").write_text(json.dumps(document, indent=1))
+    (out / WARNINGS_NAME).write_text(json.dumps(_lift_warnings(lifted), indent=1))
     return {"instances": out}
+
+
+def _lift_warnings(lifted: Path) -> list[str]:
+    """The lift stage's warning lines (lift.json ``warnings``), [] when it has none."""
+    try:
+        return [str(w) for w in json.loads((lifted / "lift.json").read_text()).get("warnings", [])]
+    except (OSError, ValueError, AttributeError):
+        return []

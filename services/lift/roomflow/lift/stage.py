@@ -55,15 +55,24 @@ class LiftParams(StageParams):
     categories: list[str] | None = Field(default=None, description="categories to lift (default: all in the mask set)")
     rules: dict[str, CategoryLiftParams] = Field(default_factory=_default_rules,
                                                  description="per-category S_patch, sigma, tau_mv")
-    required: list[str] = Field(default_factory=lambda: ["chair", "table"],
-                                description="categories that must lift to at least one point (else an error)")
+    required: list[str] = Field(default_factory=lambda: ["chair", "table"], description=(
+        "categories a room is expected to hold; one that lifts to no points is a warning in lift.json and on "
+        "the scene, never an error (kept for old run configs)"))
     mad_floor: float = Field(default=0.005, ge=0, description="MAD floor, cloud units (metres in the room frame)")
     reference_px: int = Field(default=1200, gt=0, description="view width the patch sizes refer to, px")
     block_points: int = Field(default=65_536, ge=1024, description="points per spatial block (frustum culling unit)")
     ceiling_cell_m: float = Field(default=0.02, gt=0, description="grid cell of ceiling-surface categories, m")
 
 
-@stage("lift", version="5", params=LiftParams,
+def empty_warning(category: str, index, tau_mv: int, consensus: int) -> str:
+    """One line saying why a category lifted to no points (a warning on the scene, never an error)."""
+    masks = sum(len(v.scores.get(category, [])) for v in index.views.values())
+    cause = "no masks in any view" if masks == 0 else f"{masks} masks, {consensus} points reached tau_mv={tau_mv}"
+    return (f"lift: category {category!r} lifted to no points ({cause}); the scene has no {category} "
+            f"(denser frames, or a lower rules.{category}.tau_mv, may find them)")
+
+
+@stage("lift", version="6", params=LiftParams,
        inputs={"cloud": "point cloud .npy", "cameras": "camera set JSON", "masks": "mask set folder"},
        outputs={"lifted": "folder: <category>.npz points/colors/index + lift.json",
                 "votes": "folder: <category>.npy uint16 votes per input point"})
@@ -99,17 +108,12 @@ def lift(ctx: StageContext, params: LiftParams) -> dict[str, Path]:
             result.consensus[category] = int(len(ceiling[category].points))
             result.votes[category] = np.zeros(len(cloud), dtype=np.uint16)
     empty = [c for c in categories if not len(result.kept[c]) and not (c in ceiling and len(ceiling[c].points))]
-    for category in empty:
-        masks = sum(len(v.scores.get(category, [])) for v in index.views.values())
-        cause = "no masks in any view" if masks == 0 else \
-            f"{masks} masks, {result.consensus[category]} points reached tau_mv={rules[category].tau_mv}"
-        if category in params.required:
-            raise InputError(f"lift: category {category!r} lifted to no points ({cause})",
-                             hint="check segment's masks, lower rules.<category>.tau_mv, or remove it from params.required")
-        ctx.log.warning("lift: category %s lifted to no points (%s)", category, cause)
+    warnings = [empty_warning(c, index, params.rules[c].tau_mv, result.consensus[c]) for c in empty]
+    for line in warnings:
+        ctx.log.warning("%s", line)
     lifted_dir, votes_dir = ctx.output_path("lifted"), ctx.output_path("votes")
     lifted_dir.mkdir(), votes_dir.mkdir()
-    summary = {"categories": {}, "views": len(index.views), "empty": empty}
+    summary = {"categories": {}, "views": len(index.views), "empty": empty, "warnings": warnings}
     for category in categories:
         if category in ceiling:  # grid cells on the ceiling plane, not input points: index -1
             lifted = ceiling[category]
@@ -129,5 +133,6 @@ def lift(ctx: StageContext, params: LiftParams) -> dict[str, Path]:
                                            **params.rules[category].model_dump(), **extra}
         ctx.figures[f"lifted_{category}"] = count
     (lifted_dir / "lift.json").write_text(json.dumps(summary, indent=1))
-    ctx.figures.update(point_views=result.point_views, culled_fraction=round(result.blocks_culled, 4))
+    ctx.figures.update(point_views=result.point_views, culled_fraction=round(result.blocks_culled, 4),
+                       empty_categories=len(empty))
     return {"lifted": lifted_dir, "votes": votes_dir}
