@@ -1,31 +1,59 @@
-"""`make bench`: run every service's benchmark module and print its figures.
+"""`make bench`: run every benchmark module of the namespace package and print its figures.
 
-Each service may have ``services/<stage>/bench_*.py`` with a ``main(quick: bool = False)``
-function that measures and prints its figures (ratios against a baseline measured in the
-same run). ``python -m roomflow.core.bench [--quick] [NAME ...]`` runs them in turn.
+A benchmark is a module named ``bench_*`` directly inside a ``roomflow`` package (a service,
+``roomflow.<stage>.bench_*``) or one level below (``roomflow.core.bus.bench_bus``), found through
+``pkgutil`` over ``roomflow.__path__`` (every source root of the PEP 420 namespace). Each has a
+``main`` (``main(quick: bool = False)``, or ``main(argv)`` with its own argparse) that measures and
+prints its figures (ratios against a baseline measured in the same run).
+``python -m roomflow.core.bench [--quick] [NAME ...]`` runs them in turn.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import inspect
 import logging
+import pkgutil
 import time
 from pathlib import Path
 
-SERVICES = Path(__file__).resolve().parent.parent / "services"
+import roomflow
+
+ENTRY = "main"
 
 
-CORE = Path(__file__).resolve().parent
+def _package_paths(name: str) -> list[str]:
+    spec = importlib.util.find_spec(name)
+    return list(spec.submodule_search_locations or []) if spec is not None else []
 
 
 def bench_modules() -> list[str]:
-    """Benchmark modules of the services and of the core package (e.g. roomflow.core.bus.bench_bus)."""
-    services = [f"roomflow.{path.parent.name}.{path.stem}" for path in SERVICES.glob("*/bench_*.py")]
-    core = [f"roomflow.{path.parent.relative_to(CORE).as_posix().replace('/', '.')}.{path.stem}"
-            for path in CORE.glob("*/bench_*.py")]
-    return sorted(services + core)
+    """Every ``bench_*`` module of the roomflow packages (services and core), sorted; no bench module
+    is imported to find them."""
+    found: set[str] = set()
+    for package in pkgutil.iter_modules(roomflow.__path__, "roomflow."):
+        if not package.ispkg:
+            continue
+        for child in pkgutil.iter_modules(_package_paths(package.name), package.name + "."):
+            leaf = child.name.rsplit(".", 1)[1]
+            if leaf.startswith("bench_") and not child.ispkg:
+                found.add(child.name)
+            elif child.ispkg:
+                found.update(grandchild.name for grandchild in pkgutil.iter_modules(_package_paths(child.name), child.name + ".")
+                             if grandchild.name.rsplit(".", 1)[1].startswith("bench_") and not grandchild.ispkg)
+    return sorted(found)
+
+
+def defines_entry(module_name: str) -> bool:
+    """True when the module's source defines a top-level ``main`` function (read, not imported)."""
+    spec = importlib.util.find_spec(module_name)
+    if spec is None or spec.origin is None:
+        return False
+    tree = ast.parse(Path(spec.origin).read_text())
+    return any(isinstance(node, ast.FunctionDef) and node.name == ENTRY for node in tree.body)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -42,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
         started = time.monotonic()
         try:
             module = importlib.import_module(name)
-            entry = getattr(module, "main")
+            entry = getattr(module, ENTRY)
             parameters = inspect.signature(entry).parameters
             if "quick" in parameters:
                 entry(quick=args.quick)

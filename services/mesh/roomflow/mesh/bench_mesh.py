@@ -40,6 +40,18 @@ def bench_mesh(preset: str = "coarse", configurations: tuple[str, ...] = CONFIGU
     return rows
 
 
+def main(quick: bool = False) -> list[dict]:
+    """`make bench` entry: the coarse preset, every configuration (``quick``: empty and occupants);
+    prints cells per second of meshing beside the empty room's, measured in the same run."""
+    rows = bench_mesh("coarse", ("empty", "occupants") if quick else CONFIGURATIONS)
+    base = rows[0]["cells"] / rows[0]["wall_s"]
+    for row in rows:
+        rate = row["cells"] / row["wall_s"]
+        print(f"mesh {row['configuration']}: {row['cells']} cells in {row['wall_s']} s = {rate:.0f} cells/s "
+              f"({rate / base:.2f}x the {rows[0]['configuration']} room's {base:.0f} cells/s)")
+    return rows
+
+
 if __name__ == "__main__":
     logging.basicConfig(level=logging.WARNING)
     arguments = sys.argv[1:]

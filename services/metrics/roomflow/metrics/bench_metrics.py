@@ -39,5 +39,10 @@ def bench_metrics(steps: tuple[int, ...] = (1_000, 10_000, 50_000), monitors: in
     return rows
 
 
+def main(quick: bool = False) -> list[dict]:
+    """`make bench` entry: the metrics cost at growing result sizes (``quick``: the two smallest)."""
+    return bench_metrics((1_000, 10_000) if quick else (1_000, 10_000, 50_000))
+
+
 if __name__ == "__main__":
-    bench_metrics()
+    main()

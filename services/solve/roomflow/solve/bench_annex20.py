@@ -28,5 +28,10 @@ def bench_annex20(mesh: str = "coarse") -> dict:
     return row
 
 
+def main(quick: bool = False) -> dict:
+    """`make bench` entry: the coarse Annex 20 case."""
+    return bench_annex20("coarse")
+
+
 if __name__ == "__main__":
     bench_annex20(sys.argv[1] if len(sys.argv) > 1 else "coarse")
