@@ -19,13 +19,15 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 SCENE_SCHEMA_VERSION = 1
+#: how far (metres) an object or occupant may reach past the shell (fitting noise), in x, y and z
+PLACEMENT_TOLERANCE_M = 0.1
 
 Vec3 = tuple[float, float, float]
 Vec2 = tuple[float, float]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)  # every float finite
 
 
 class Category(StrEnum):
@@ -289,14 +291,26 @@ class Scene(_Strict):
                 problems.append(f"monitors[{index}] ({monitor.id}): {monitor.position} is not inside the room air")
         object_ids = {o.id for o in self.objects}
         chair_ids = {o.id for o in self.objects if o.category == Category.CHAIR}
+        tol = PLACEMENT_TOLERANCE_M
         for index, obj in enumerate(self.objects):
-            x, y, _ = obj.pose.position
+            x, y, z = obj.pose.position
             if not (-1e-6 <= x <= lx + 1e-6 and -1e-6 <= y <= ly + 1e-6):
                 problems.append(f"objects[{index}] ({obj.id}): position {obj.pose.position} is outside the room")
+            elif not -tol <= z <= h - obj.size[2] + tol:
+                problems.append(f"objects[{index}] ({obj.id}): stands at z = {z} m with height {obj.size[2]} m, "
+                                f"outside the room's 0..{h} m")
+            if max(obj.size[:2]) > math.hypot(lx, ly) + tol or obj.size[2] > h + tol:
+                problems.append(f"objects[{index}] ({obj.id}): size {obj.size} m does not fit in the room {lx} x {ly} "
+                                f"x {h} m")
         occupant_ids = {o.id for o in self.occupants}
         for index, occupant in enumerate(self.occupants):
             if occupant.chair_id is not None and occupant.chair_id not in chair_ids:
                 problems.append(f"occupants[{index}] ({occupant.id}): chair_id {occupant.chair_id!r} is not a chair in objects")
+            if occupant.pose is not None:
+                x, y, z = occupant.pose.position
+                if not (-tol <= x <= lx + tol and -tol <= y <= ly + tol and -tol <= z < h):
+                    problems.append(f"occupants[{index}] ({occupant.id}): position {occupant.pose.position} is "
+                                    "outside the room")
         for index, config in enumerate(self.configurations):
             for missing in sorted(set(config.object_ids) - object_ids):
                 problems.append(f"configurations[{index}] ({config.name}): unknown object id {missing!r}")
