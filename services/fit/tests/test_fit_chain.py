@@ -9,7 +9,8 @@ import pytest
 
 from roomflow.core.contracts.scene import Scene
 from roomflow.evaluate.scoring import evaluate_scenes
-from roomflow.fit.measure_upstream import ACCURACY_CHAIN, run_config
+from roomflow.fit.measure_upstream import ACCURACY_CHAIN
+from roomflow.workflow.config import load_run_config
 from roomflow.workflow.run import run_capture
 from roomflow.synth.generate import SynthParams, synthesize
 
@@ -19,7 +20,7 @@ pytestmark = pytest.mark.slow
 def test_tiny_through_the_real_chain_meets_the_targets(tmp_path):
     capture = tmp_path / "capture"
     synthesize(SynthParams(preset="tiny", frames=10, width=1024, video=False), capture)
-    run_capture(capture, tmp_path / "run", run_config(str(ACCURACY_CHAIN)))
+    run_capture(capture, tmp_path / "run", load_run_config(ACCURACY_CHAIN))
     truth = Scene.model_validate_json((capture / "truth" / "scene.json").read_text())
     report = evaluate_scenes(truth, Scene.model_validate_json((tmp_path / "run" / "scene.json").read_text()))
     chair, table = report.categories["chair"], report.categories["table"]
@@ -49,7 +50,7 @@ SMALL_TIERED = {  # three 0.95 m x 0.25 m steps of six sled chairs behind a fron
 def test_a_small_tiered_room_through_the_real_chain_counts_every_chair_once(tmp_path):
     capture = tmp_path / "capture"
     synthesize(SynthParams(spec=SMALL_TIERED, frames=24, width=1024, video=False), capture)
-    run_capture(capture, tmp_path / "run", run_config(str(ACCURACY_CHAIN)))
+    run_capture(capture, tmp_path / "run", load_run_config(ACCURACY_CHAIN))
     truth = Scene.model_validate_json((capture / "truth" / "scene.json").read_text())
     scene = Scene.model_validate_json((tmp_path / "run" / "scene.json").read_text())
     report = evaluate_scenes(truth, scene)

@@ -13,49 +13,54 @@ inputs changed (the stage cache). A measurement, not a test: minutes per preset 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
+import subprocess
+import sys
 from pathlib import Path
 
-from roomflow.core.contracts.scene import Scene
+from roomflow.core.errors import RoomflowError
 
 ACCURACY_CHAIN = Path(__file__).with_name("accuracy_chain.yaml")
+ROOMFLOW = [sys.executable, "-m", "roomflow.core.cli"]
 
 
-def run_config(config: str, backends: list[str] | None = None):
-    """The RunConfig of a config file, or of the demo's chain up to fit for ``demo``, with
-    ``backends`` (STAGE=NAME) overriding its backends."""
-    from roomflow.workflow.config import load_run_config, with_overrides
-    from roomflow.workflow.demo import demo_config
-
-    if config == "demo":
-        return with_overrides(demo_config(), backends, "fit")
-    return load_run_config(Path(config), backends)
+def _roomflow(*args: str) -> str:
+    """Run a roomflow command (the stages' public entry points); its stdout, or RoomflowError."""
+    done = subprocess.run([*ROOMFLOW, *args], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RoomflowError(f"roomflow {args[0]} failed: {(done.stderr or done.stdout).strip().splitlines()[-1:]}")
+    return done.stdout
 
 
 def measure(preset: str, frames: int, width: int, work: Path, config: str = str(ACCURACY_CHAIN),
             backends: list[str] | None = None) -> str:
-    """Render (once), run the chain up to fit, and return the evaluation table with fit's timings."""
-    from roomflow.evaluate.scoring import evaluate_scenes
-    from roomflow.workflow.run import run_capture
-    from roomflow.synth.generate import SynthParams, synthesize
+    """Render (once), run the chain up to fit, and return the evaluation table with fit's timings.
 
+    ``config`` is a run config file or a named one (``demo``); composed through the CLI: ``roomflow
+    synth``, ``roomflow run --until fit``, ``roomflow evaluate``.
+    """
     capture = work / f"capture-{preset}-{frames}-{width}"
     if not (capture / "capture.json").exists():
-        synthesize(SynthParams(preset=preset, frames=frames, width=width, video=False), capture)
+        _roomflow("synth", "--preset", preset, "--frames", str(frames), "--width", str(width), "--no-video",
+                  "--out", str(capture))
     suffix = "".join(f"-{b.replace('=', '_')}" for b in backends or [])
     out = work / f"run-{preset}-{frames}-{width}-{Path(config).stem}{suffix}"
-    _, run = run_capture(capture, out, run_config(config, backends))
-    truth = Scene.model_validate_json((capture / "truth" / "scene.json").read_text())
-    pred = Scene.model_validate_json((out / "scene.json").read_text())
-    report = evaluate_scenes(truth, pred)
-    chair = report.categories.get("chair")
-    within = (sum(m.yaw_error_deg <= 10 for m in chair.matches) / len(chair.matches) * 100
-              if chair and chair.matches else float("nan"))
-    fit = next((s for s in run.stages if s.stage == "fit"), None)
-    fit_time = "cached" if fit is None or fit.cached else f"{fit.wall_seconds:.1f} s"
+    _roomflow("run", str(capture), "--out", str(out), "--config", config, "--until", "fit",
+              *[arg for b in backends or [] for arg in ("--backend", b)])
+    table = _roomflow("evaluate", "--truth", str(capture / "truth" / "scene.json"), "--pred", str(out / "scene.json"),
+                      "--json", str(out / "evaluation.json"))
+    report = json.loads((out / "evaluation.json").read_text())
+    chair = report["categories"].get("chair")
+    within = (sum(m["yaw_error_deg"] <= 10 for m in chair["matches"]) / len(chair["matches"]) * 100
+              if chair and chair["matches"] else float("nan"))
+    stages = json.loads((out / "report.json").read_text())["summary"]["stages"]
+    fit = next((s for s in stages if s["stage"] == "fit"), None)
+    fit_time = "cached" if fit is None or fit["cached"] else f"{fit['wall_seconds']:.1f} s"
+    table = "\n".join(line for line in table.splitlines() if not line.startswith("report: "))
     return (f"{preset} ({frames} frames, {width} px, {Path(config).name}{' ' + ' '.join(backends) if backends else ''}): fit stage {fit_time}\n"
-            f"{report.table()}\nchairs within 10 deg of true yaw: {within:.1f} %; "
-            f"missed {chair.missed if chair else []}, spurious {chair.spurious if chair else []}")
+            f"{table}\nchairs within 10 deg of true yaw: {within:.1f} %; "
+            f"missed {chair['missed'] if chair else []}, spurious {chair['spurious'] if chair else []}")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -9,11 +9,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, CaptureManifest
+from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, IMAGE_SUFFIXES, VIDEO_SUFFIXES, load_capture
 from roomflow.core.errors import InputError
-
-VIDEO_SUFFIXES = {".mp4", ".mov", ".mkv", ".avi", ".m4v", ".webm"}
-IMAGE_SUFFIXES = {".jpg", ".jpeg", ".png"}
 
 
 @dataclass
@@ -85,7 +82,7 @@ def open_source(folder: Path) -> FrameSource:
         raise InputError(f"{folder}: not a capture folder or a video", hint="give a folder or an .mp4 file")
     manifest_path = folder / CAPTURE_MANIFEST_NAME
     if manifest_path.is_file():
-        manifest = CaptureManifest.model_validate_json(manifest_path.read_text())
+        manifest = load_capture(folder)
         images = [folder / record.image for record in manifest.frames]
         if manifest.frames and all(path.is_file() for path in images):
             return FrameSource("capture", [r.index for r in manifest.frames], [r.time_s for r in manifest.frames],

@@ -15,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, CaptureManifest
-from roomflow.core.contracts.loading import load_model
+from roomflow.core.contracts.capture import load_capture
 from roomflow.core.geometry.equirect import ray_to_pixel
 
 
@@ -34,7 +33,7 @@ def point_truth(xyz: np.ndarray, capture_dir: Path, tol_m: float = 0.02, tol_rel
                 chunk: int = 1_000_000) -> PointTruth:
     """Truth instance and category of each point (see the module docstring)."""
     root = Path(capture_dir)
-    manifest = load_model(CaptureManifest, root / CAPTURE_MANIFEST_NAME)
+    manifest = load_capture(root)
     count = len(xyz)
     instance = np.full(count, -1, dtype=np.int32)
     category = np.full(count, -1, dtype=np.int16)

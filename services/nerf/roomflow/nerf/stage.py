@@ -11,12 +11,12 @@ import numpy as np
 from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet
+from roomflow.core.contracts.capture import load_capture
 from roomflow.core.errors import InputError
 from roomflow.core.formats.cloud import CloudWriter, make_cloud, open_cloud, write_ply, xyz_of
 from roomflow.nerf.nerfstudio_backend import NerfstudioParams, crop_box, run_nerfstudio
 from roomflow.nerf.oracle_cloud import OracleParams, oracle_chunks
 from roomflow.nerf.stereo import StereoParams, dense_stereo
-from roomflow.sfm.stage import load_capture
 from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
@@ -48,7 +48,7 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
     """Dense coloured point cloud of the room (room frame, metres)."""
     cameras = load_cameras(ctx.inputs["cameras"])
     capture_dir = ctx.inputs.get("capture")
-    capture = load_capture(capture_dir)
+    capture = load_capture(capture_dir, required=False)
     report: dict = {"backend": params.backend}
     if params.backend == "oracle":
         if capture is None:

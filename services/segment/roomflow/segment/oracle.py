@@ -17,9 +17,8 @@ import cv2
 import numpy as np
 from pydantic import Field
 
-from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, CaptureManifest
+from roomflow.core.contracts.capture import load_capture
 from roomflow.core.contracts.cameras import CameraView
-from roomflow.core.contracts.loading import load_model
 from roomflow.core.errors import InputError
 from roomflow.core.geometry.equirect import equirect_to_pinhole
 from roomflow.core.params import StageParams
@@ -48,11 +47,7 @@ class OracleSegmenter:
 
     def __init__(self, capture_dir: Path, corruption: CorruptionParams) -> None:
         self.root = Path(capture_dir)
-        manifest_path = self.root / CAPTURE_MANIFEST_NAME
-        if not manifest_path.exists():
-            raise InputError(f"oracle segmenter: {self.root} has no {CAPTURE_MANIFEST_NAME}",
-                             hint="pass the synthetic capture folder as the segment input 'capture'")
-        self.manifest = load_model(CaptureManifest, manifest_path)
+        self.manifest = load_capture(self.root, hint="pass the synthetic capture folder as the segment input 'capture'")
         self.frames = {frame.index: frame for frame in self.manifest.frames}
         self.corruption = corruption
         self._cached: tuple[int, np.ndarray, np.ndarray] | None = None

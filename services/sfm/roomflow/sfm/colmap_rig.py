@@ -18,8 +18,7 @@ from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet, CameraView
 from roomflow.core.errors import InputError
-from roomflow.core.geometry.equirect import pinhole_maps
-from roomflow.core.geometry.rig import RigParams, view_name
+from roomflow.core.geometry.rig import RigParams, view_name, write_rig_views
 from roomflow.core.params import StageParams
 
 log = logging.getLogger("roomflow.sfm.colmap")
@@ -68,33 +67,19 @@ def view_masks(rig: RigParams) -> list[np.ndarray]:
 
 def write_views(frames: list[tuple[int, Path]], rig: RigParams, views_dir: Path, colmap_dir: Path,
                 track=lambda items, **_: items, quality: int = 95) -> None:
-    """Cut each equirect frame into the rig's views: views_dir/<view name>.jpg (the artifact) and
-    hard links colmap_dir/images/v{k}/frame_*.jpg, plus the view masks."""
-    views_dir.mkdir(parents=True, exist_ok=True)
-    K = rig.intrinsics()
-    maps = None
+    """Cut each equirect frame into the rig's views: views_dir/<view name>.jpg (the artifact, by the
+    core's rig cutter) and hard links colmap_dir/images/v{k}/frame_*.jpg, plus the view masks."""
     masks = view_masks(rig)
-    for frame_index, path in track(frames, desc="cut views"):
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if image is None:
-            raise InputError(f"cannot read frame image {path}", hint="frames must be JPEG or PNG equirect images")
-        if maps is None or maps[0] != image.shape[:2]:
-            maps = (image.shape[:2], [pinhole_maps(R, K, rig.size_px, rig.size_px, image.shape[1], image.shape[0])
-                                      for R in rig.rotations()])
-        for view_index, (map_x, map_y) in enumerate(maps[1]):
-            view = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR,
-                             borderMode=cv2.BORDER_WRAP)
-            target = views_dir / f"{view_name(frame_index, view_index)}.jpg"
-            cv2.imwrite(str(target), view, [cv2.IMWRITE_JPEG_QUALITY, quality])
-            link = colmap_dir / "images" / colmap_image_name(frame_index, view_index)
-            link.parent.mkdir(parents=True, exist_ok=True)
-            try:
-                link.hardlink_to(target)
-            except OSError:
-                link.write_bytes(target.read_bytes())
-            mask_path = colmap_dir / "masks" / (colmap_image_name(frame_index, view_index) + ".png")
-            mask_path.parent.mkdir(parents=True, exist_ok=True)
-            cv2.imwrite(str(mask_path), masks[view_index])
+    for frame_index, view_index, target in write_rig_views(frames, rig, views_dir, quality, track):
+        link = colmap_dir / "images" / colmap_image_name(frame_index, view_index)
+        link.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            link.hardlink_to(target)
+        except OSError:
+            link.write_bytes(target.read_bytes())
+        mask_path = colmap_dir / "masks" / (colmap_image_name(frame_index, view_index) + ".png")
+        mask_path.parent.mkdir(parents=True, exist_ok=True)
+        cv2.imwrite(str(mask_path), masks[view_index])
 
 
 def view_pairs(frame_indices: list[int], rig: RigParams, overlap: int, quadratic: bool) -> list[tuple[str, str]]:

@@ -10,7 +10,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, CaptureManifest
+from roomflow.core.contracts.capture import load_capture
 from roomflow.core.errors import InputError
 from roomflow.core.formats.cloud import make_cloud, save_cloud
 from roomflow.core.geometry.rig import RigParams
@@ -32,15 +32,6 @@ class SfmParams(StageParams):
     oracle_sparse_points: int = Field(default=20000, ge=100, description="oracle: sparse points sampled from truth depth")
 
 
-def load_capture(path: Path | None) -> CaptureManifest | None:
-    if path is None:
-        return None
-    manifest = Path(path) / CAPTURE_MANIFEST_NAME
-    if not manifest.is_file():
-        return None
-    return CaptureManifest.model_validate_json(manifest.read_text())
-
-
 @stage("sfm", version="1", params=SfmParams,
        inputs={"frames": "ingest frames folder", "capture": "capture folder (truth, markers, room height; oracle)"},
        optional_inputs=("capture",),
@@ -51,7 +42,7 @@ def sfm(ctx: StageContext, params: SfmParams) -> dict[str, Path]:
     frames_dir = ctx.inputs["frames"]
     manifest = load_frames_manifest(frames_dir)
     capture_dir = ctx.inputs.get("capture")
-    capture = load_capture(capture_dir)
+    capture = load_capture(capture_dir, required=False)
     frames = [(f.index, Path(frames_dir) / f.image) for f in manifest.frames]
     views_dir = ctx.output_path("views")
     colmap_dir = ctx.work_dir / "colmap"

@@ -18,6 +18,8 @@ from roomflow.core.errors import InputError
 from roomflow.core.params import parse_params, suggestion
 from roomflow.core.stages import get_stage, stage_names
 
+#: run configs named by a word instead of a path (``--config demo``)
+NAMED_CONFIGS = {"demo": Path(__file__).with_name("demo.yaml")}
 #: the pipeline's stages in order (the runner derives the real order from the data flow)
 PIPELINE_STAGES = ["ingest", "sfm", "nerf", "segment", "lift", "instance", "fit", "mesh", "solve", "metrics"]
 
@@ -85,7 +87,7 @@ def load_run_config(path: Path | None, backend_overrides: list[str] | None = Non
     """Read a config file (JSON/YAML) and apply --backend STAGE=NAME and --until."""
     data: dict[str, Any] = {}
     if path is not None:
-        path = Path(path)
+        path = NAMED_CONFIGS.get(str(path), Path(path)) if not Path(path).exists() else Path(path)
         if not path.exists():
             raise InputError(f"config file {path} does not exist", hint="check the --config path")
         text = path.read_text()

@@ -13,28 +13,15 @@ import argparse
 import time
 from pathlib import Path
 
-from roomflow.workflow.config import RunConfig
+from roomflow.workflow.config import NAMED_CONFIGS, RunConfig, load_run_config
 
 #: the synthetic capture of the demo: preset, 360 frames, equirect width (px)
 DEMO_CAPTURE = {"preset": "classroom-mixed", "frames": 24, "width": 1536, "seed": 0}
 
 
 def demo_config() -> RunConfig:
-    """Backends and sizes that keep the demo within minutes on 2 cores."""
-    return RunConfig(
-        backends={"sfm": "colmap", "nerf": "stereo", "segment": "oracle"},
-        params={
-            "sfm": {"rig": {"size_px": 480}},
-            # a sparse capture (24 frames, 480 px views): more neighbour pairs, single-map voxels, stricter
-            # pair checks (measured on classroom-mixed: 0.88 M points, chairs 27/32 found vs 14/32 with the
-            # stage defaults, which are tuned for 40 frames of 800 px views)
-            "nerf": {"stereo": {"min_maps": 1, "neighbours": 4, "min_checks": 8, "check_tolerance": 0.02,
-                                "min_agree_share": 0.85}},
-            "solve": {"iterations": 300, "end_time_constants": 3.0, "steps_per_time_constant": 60},
-        },
-        configurations=["empty", "chairs+tables"],
-        mesh_preset="coarse",
-    )
+    """Backends and sizes that keep the demo within minutes on 2 cores (demo.yaml, `--config demo`)."""
+    return load_run_config(NAMED_CONFIGS["demo"])
 
 
 def register(commands) -> None:

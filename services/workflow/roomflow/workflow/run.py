@@ -18,7 +18,7 @@ from pydantic import BaseModel, Field
 
 from roomflow.core.contracts.artifact import ArtifactRef
 from roomflow.core.errors import InputError, RoomflowError
-from roomflow.ingest.sources import VIDEO_SUFFIXES
+from roomflow.core.contracts.capture import VIDEO_SUFFIXES
 from roomflow.workflow.config import RunConfig
 from roomflow.workflow.steps import build_pipeline
 from roomflow.core.runner import LocalExecutor, RunManifest, StageFailed, Step, run_pipeline

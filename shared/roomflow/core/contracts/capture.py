@@ -17,9 +17,19 @@ world-from-panorama rotation, so a ray d_pano of pixel (u, v) points along R_wor
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+import json
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from roomflow.core.contracts.loading import describe_validation_error
+from roomflow.core.errors import InputError
 
 CAPTURE_MANIFEST_NAME = "capture.json"
+#: file suffixes of the 360 videos a capture may be (ingest reads them, `roomflow run` accepts them)
+VIDEO_SUFFIXES = frozenset({".mp4", ".mov", ".mkv", ".avi", ".m4v", ".webm"})
+#: file suffixes of equirect frame images
+IMAGE_SUFFIXES = frozenset({".jpg", ".jpeg", ".png"})
 
 
 class FrameRecord(BaseModel):
@@ -60,3 +70,36 @@ class CaptureManifest(BaseModel):
     markers: list[MarkerRecord] = Field(default_factory=list)
     truth_scene: str | None = Field(default="truth/scene.json")
     room_height_m: float | None = Field(default=None, description="measured room height given with the capture")
+
+
+def load_capture(folder: Path | str | None, *, required: bool = True, hint: str | None = None) -> CaptureManifest | None:
+    """The manifest of capture folder ``folder`` (or of a capture.json path).
+
+    Raises a one-line InputError naming the file and the field (``DIR/capture.json: frames[3].time_s:
+    ...``, ``no capture.json in DIR``, ``DIR/capture.json: not JSON at line N ...``). With
+    ``required=False`` a missing folder or manifest gives None instead.
+    """
+    if folder is None:
+        if required:
+            raise InputError("no capture folder given", hint=hint or "pass the capture folder")
+        return None
+    folder = Path(folder)
+    path = folder if folder.name == CAPTURE_MANIFEST_NAME and folder.is_file() else folder / CAPTURE_MANIFEST_NAME
+    if not path.is_file():
+        if not required:
+            return None
+        raise InputError(f"no {CAPTURE_MANIFEST_NAME} in {folder}",
+                         hint=hint or "give a capture folder (a `roomflow synth` output or an ingest capture)")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise InputError(f"{path}: not JSON at line {error.lineno} column {error.colno}: {error.msg}",
+                         hint="fix the JSON syntax") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not JSON (not UTF-8 text)", hint="capture.json must be a JSON text file") from None
+    try:
+        return CaptureManifest.model_validate(data)
+    except ValidationError as error:
+        problems = describe_validation_error(error, str(path)).splitlines()
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise InputError(problems[0] + more, hint=f"correct the named field in {path}") from None

@@ -13,7 +13,8 @@ import numpy as np
 from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet, CameraView
-from roomflow.core.geometry.equirect import equirect_to_pinhole, pinhole_intrinsics, virtual_rotations
+from roomflow.core.errors import InputError
+from roomflow.core.geometry.equirect import equirect_to_pinhole, pinhole_intrinsics, pinhole_maps, virtual_rotations
 from roomflow.core.params import StageParams
 
 
@@ -57,21 +58,30 @@ def rig_camera_views(frame_index: int, world_from_pano: np.ndarray, centre: np.n
     return views
 
 
-def write_rig_views(frames: list[tuple[int, Path]], rig: RigParams, out_dir: Path, quality: int = 95) -> list[str]:
-    """Cut every equirect frame into the rig's views as JPEGs in out_dir; returns view names."""
+def write_rig_views(frames: list[tuple[int, Path]], rig: RigParams, out_dir: Path, quality: int = 95,
+                    track=lambda items, **_: items) -> list[tuple[int, int, Path]]:
+    """Cut every equirect frame into the rig's views: ``out_dir/<view name>.jpg`` (JPEG ``quality``).
+
+    The one rig view cutter (sfm writes its views with it). The remap tables are built once per
+    equirect size. Returns (frame index, view index, path) per view, in frame then view order.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
-    names = []
-    for frame_index, path in frames:
+    K = rig.intrinsics()
+    maps: tuple[tuple[int, ...], list[tuple[np.ndarray, np.ndarray]]] | None = None
+    written = []
+    for frame_index, path in track(frames, desc="cut views"):
         image = cv2.imread(str(path), cv2.IMREAD_COLOR)
         if image is None:
-            from roomflow.core.errors import InputError
-
             raise InputError(f"cannot read frame image {path}", hint="frames must be JPEG or PNG equirect images")
-        for view_index, view in enumerate(cut_frame(image, rig)):
-            name = view_name(frame_index, view_index)
-            cv2.imwrite(str(out_dir / f"{name}.jpg"), view, [cv2.IMWRITE_JPEG_QUALITY, quality])
-            names.append(name)
-    return names
+        if maps is None or maps[0] != image.shape[:2]:
+            maps = (image.shape[:2], [pinhole_maps(R, K, rig.size_px, rig.size_px, image.shape[1], image.shape[0])
+                                      for R in rig.rotations()])
+        for view_index, (map_x, map_y) in enumerate(maps[1]):
+            view = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+            target = out_dir / f"{view_name(frame_index, view_index)}.jpg"
+            cv2.imwrite(str(target), view, [cv2.IMWRITE_JPEG_QUALITY, quality])
+            written.append((frame_index, view_index, target))
+    return written
 
 
 def truth_camera_set(frame_poses: list[tuple[int, np.ndarray, np.ndarray]], rig: RigParams) -> CameraSet:
