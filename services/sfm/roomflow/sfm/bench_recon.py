@@ -36,11 +36,11 @@ def bench_recon(capture: Path | None = None, preset: str = "classroom-mixed", vi
     work = Path(work or tempfile.mkdtemp(prefix="bench_recon_"))
     timings: dict[str, float] = {}
     if capture is None:
-        from roomflow.synth.generate import SynthParams, synthesize
+        from roomflow.core.local_run import run_stage_locally
 
-        capture = work / "capture"
         start = time.perf_counter()
-        synthesize(SynthParams(preset=preset, video=False, frames=synth_frames, width=synth_width), capture)
+        capture = run_stage_locally("synth", {}, {"preset": preset, "video": False, "frames": synth_frames,
+                                                  "width": synth_width}, work / "synth").outputs["capture"]
         timings["synth"] = time.perf_counter() - start
     frames, timings["ingest"] = _run("ingest", {"capture": capture}, work / "ingest")
     sfm, timings["sfm"] = _run("sfm", {"frames": frames["frames"], "capture": capture}, work / "sfm",

@@ -50,14 +50,17 @@ def well_mixed_figures(results_dir: Path) -> dict[str, float]:
 
 def run_well_mixed_check(root: Path, base_cell_m: float = 0.1, iterations: int = 150) -> dict[str, float]:
     """Mesh and solve the stirred cube under ``root``; the figures of :func:`well_mixed_figures`."""
-    from roomflow.mesh.build import PRESETS, build_case
+    from roomflow.core.local_run import run_stage_locally
     from roomflow.solve.solve_case import SolveParams, solve_case
 
-    settings = PRESETS["coarse"].model_copy(update={"base_cell_m": base_cell_m})
-    _, report = build_case(stirred_room_scene(), "empty", settings, root / "case")
-    solve_case(root / "case", SolveParams(iterations=iterations, end_time_constants=1.5, steps_per_time_constant=60),
+    root.mkdir(parents=True, exist_ok=True)
+    scene_path = root / "scene.json"
+    scene_path.write_text(stirred_room_scene().model_dump_json(indent=1))
+    meshed = run_stage_locally("mesh", {"scene": scene_path},
+                               {"configuration": "empty", "preset": "coarse", "base_cell_m": base_cell_m}, root / "mesh")
+    solve_case(meshed.outputs["case"], SolveParams(iterations=iterations, end_time_constants=1.5, steps_per_time_constant=60),
                root / "work", root / "results")
-    return {"cells": report.cells, **well_mixed_figures(root / "results")}
+    return {"cells": meshed.figures["cells"], **well_mixed_figures(root / "results")}
 
 
 if __name__ == "__main__":

@@ -1,0 +1,1 @@
+"""A toy roomflow stage plugin (tests only)."""
