@@ -62,6 +62,8 @@ def test_results_folder_layout(solved):
     assert _csv(results / "outlet_flux.csv")[0] == ["time_s", "exhaust_1", "total"]
     assert _csv(results / "residuals.csv")[0] == ["iteration", "Ux", "Uy", "Uz", "p", "k", "epsilon"]
     stored = json.loads((results / "case_info.json").read_text())
+    assert stored["convergence"]["iterations"] == 40 and not stored["convergence"]["converged"]
+    assert stored["convergence"]["reason"].startswith("iteration cap 40 reached")
     for key in ("configuration", "volume_m3", "supply_flow_m3s", "cells", "monitors", "turbulence_model",
                 "simple_iterations", "final_residuals", "scalar_dt_s", "scalar_end_time_s", "wall_seconds", "ranks",
                 "exhaust_patches", "supply_patches"):
@@ -81,8 +83,11 @@ def test_decay_starts_at_one_and_falls(solved):
 
 def test_supply_flow_and_mass_balance(solved):
     _, info, _, case_info, root, _ = solved
-    # the cut supply patch carries 0.5 m/s over at most the nominal rectangle
-    assert 0.5 * 0.5 * 0.09 < case_info["supply_flow_m3s"] <= 0.5 * 0.09 * 1.0001
+    # the design flow (0.5 m/s x 0.09 m2 nominal) is imposed whatever area the coarse mesh cut
+    assert case_info["supply_flow_m3s"] == pytest.approx(0.045, rel=1e-6)
+    supply = next(v for v in case_info["vents"] if v["id"] == "supply_1")
+    assert supply["meshed_area_m2"] < 0.8 * 0.09  # the 0.125 m ceiling cells cut a third less than the diffuser
+    assert supply["imposed_flow_m3s"] == pytest.approx(supply["design_flow_m3s"], rel=1e-6)
     assert sum(case_info["exhaust_flow_m3s"].values()) == pytest.approx(case_info["supply_flow_m3s"], rel=0.02)  # 40 iterations: continuity not converged
     _, average = _csv(root / "results/volume_average.csv")
     _, flux = _csv(root / "results/outlet_flux.csv")

@@ -32,10 +32,11 @@ import math
 import os
 import re
 import shutil
+import signal
 import subprocess
 import time
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -124,6 +125,9 @@ class InletPatch(BaseModel):
     k: float = Field(default=0.015, gt=0, description="m^2/s^2")
     epsilon: float = Field(default=0.004, gt=0, description="m^2/s^3")
     concentration: float = Field(default=0.0, ge=0, description="scalar C at the supply")
+    flow_m3s: float | None = Field(
+        default=None, gt=0, description="imposed volumetric flow, m^3/s (flowRateInletVelocity: normal to the patch, "
+                                        "whatever its meshed area); None: fixed ``velocity``")
 
     @property
     def omega(self) -> float:
@@ -204,7 +208,8 @@ def boundary_fields(groups: PatchGroups, model: str = "kEpsilon", initial_k: flo
 
     Walls (every patch not named, through a ``".*"`` default): U noSlip, p/C zeroGradient,
     k kqRWallFunction, epsilon epsilonWallFunction, omega omegaWallFunction, nut nutkWallFunction.
-    Inlets: fixedValue U/k/epsilon(/omega)/C, p zeroGradient. Outlets: p fixedValue 0, the rest
+    Inlets: fixedValue U/k/epsilon(/omega)/C (U: flowRateInletVelocity when the inlet has ``flow_m3s``),
+    p zeroGradient. Outlets: p fixedValue 0, the rest
     zeroGradient (nut calculated)."""
     fields = ["U", "p", "nut", *turbulence_fields(model)] + (["C"] if with_scalar else [])
     initial_omega = initial_epsilon / (C_MU * initial_k)
@@ -224,6 +229,9 @@ def boundary_fields(groups: PatchGroups, model: str = "kEpsilon", initial_k: flo
                       "omega": _uniform(inlet.omega), "C": _uniform(inlet.concentration)}
             if name == "p":
                 boundary[inlet.name] = {"type": "zeroGradient"}
+            elif name == "U" and inlet.flow_m3s is not None:
+                boundary[inlet.name] = {"type": "flowRateInletVelocity", "volumetricFlowRate": f"constant {inlet.flow_m3s!r}",
+                                        "extrapolateProfile": "no", "value": "uniform (0 0 0)"}
             elif name == "nut":
                 boundary[inlet.name] = {"type": "calculated", "value": "uniform 0"}
             else:
@@ -287,11 +295,17 @@ def steady_fv_solution(model: str = "kEpsilon", relaxation: float = 0.7) -> dict
     }
 
 
-def scalar_fv_schemes(model: str = "kEpsilon") -> dict[str, Any]:
-    """Transient schemes for the frozen-flow scalar: Euler, Gauss upwind for C (METHOD.md 15-16)."""
+def scalar_fv_schemes(model: str = "kEpsilon", time_scheme: Literal["Euler", "backward"] = "Euler") -> dict[str, Any]:
+    """Transient schemes for the frozen-flow scalar: Euler (METHOD.md 15-16; or ``backward``, the
+    second-order implicit BDF2 that takes variable steps), Gauss upwind for C.
+
+    div(phi,U) is plain upwind here: pimpleFoam still assembles the momentum matrix every step but
+    never solves or uses it (no predictor, no pressure corrector), and upwind skips the grad(U) that
+    linearUpwind computes (a quarter of a scalar step's cost on the tiny room)."""
     schemes = steady_fv_schemes(model)
-    schemes["ddtSchemes"] = {"default": "Euler"}
+    schemes["ddtSchemes"] = {"default": time_scheme}
     schemes["divSchemes"]["div(phi,C)"] = "Gauss upwind"
+    schemes["divSchemes"]["div(phi,U)"] = "Gauss upwind"
     return schemes
 
 
@@ -399,7 +413,8 @@ def write_steady_case(case_dir: Path, groups: PatchGroups, physics: PhysicsParam
 def write_scalar_case(scalar_dir: Path, steady_dir: Path, steady_time: str, groups: PatchGroups,
                       model: str, end_time: float, delta_t: float, nu: float = 1.5e-5,
                       functions: Mapping[str, Any] | None = None, ranks: int = 1,
-                      schmidt_turbulent: float = 0.7, inlet_turbulent_diffusion: bool = False) -> None:
+                      schmidt_turbulent: float = 0.7, inlet_turbulent_diffusion: bool = False,
+                      max_delta_t: float | None = None, time_scheme: Literal["Euler", "backward"] = "Euler") -> None:
     """A frozen-flow scalar case in ``scalar_dir`` from the steady case's time ``steady_time``.
 
     Copies the mesh and the steady U, p, phi, nut and turbulence fields into 0/, adds C = 1
@@ -412,7 +427,12 @@ def write_scalar_case(scalar_dir: Path, steady_dir: Path, steady_time: str, grou
     nu_t = C_mu k^2 / epsilon of the supply values (0.005 m^2/s for METHOD.md's k, epsilon), a
     back-diffusion into the duct against a 0.5 m/s jet that is not physical and that leaves the
     outlet-flux mass balance ~2% open. Only molecular D acts across the supply face then. U, phi
-    and nut inside the room are unchanged."""
+    and nut inside the room are unchanged.
+
+    ``max_delta_t`` (s) makes the step adaptive: it starts at ``delta_t`` and grows by x1.2 per
+    step (pimpleFoam's adjustTimeStep with the Courant limit lifted: implicit Euler with upwind C
+    is unconditionally stable on a frozen flow) up to ``max_delta_t``, landing on ``end_time``
+    exactly (adjustableRunTime). Probes still sample every step."""
     scalar_dir, steady_dir = Path(scalar_dir), Path(steady_dir)
     if scalar_dir.exists():
         shutil.rmtree(scalar_dir)
@@ -430,9 +450,12 @@ def write_scalar_case(scalar_dir: Path, steady_dir: Path, steady_time: str, grou
     write_fields(zero, {"C": boundary_fields(groups, model, with_scalar=True)["C"]})
     all_functions = {"C": scalar_transport_function("C", schmidt_turbulent), **dict(functions or {})}
     steps = max(1, round(end_time / delta_t))
-    write_foam_file(scalar_dir / "system/controlDict",
-                    control_dict("pimpleFoam", end_time, delta_t, steps, all_functions))
-    write_foam_file(scalar_dir / "system/fvSchemes", scalar_fv_schemes(model))
+    control = control_dict("pimpleFoam", end_time, delta_t, steps, all_functions)
+    if max_delta_t is not None and max_delta_t > delta_t:
+        control.update(writeControl="adjustableRunTime", writeInterval=end_time, adjustTimeStep="yes",
+                       maxCo=1e6, maxDeltaT=max_delta_t)
+    write_foam_file(scalar_dir / "system/controlDict", control)
+    write_foam_file(scalar_dir / "system/fvSchemes", scalar_fv_schemes(model, time_scheme))
     write_foam_file(scalar_dir / "system/fvSolution", scalar_fv_solution())
     write_foam_file(scalar_dir / "constant/turbulenceProperties", turbulence_properties(model, turbulence=False))
     write_foam_file(scalar_dir / "constant/transportProperties", transport_properties(nu))
@@ -485,6 +508,7 @@ class FoamLog:
     parse_seconds: float = 0.0
     wall_seconds: float = 0.0
     tail: list[str] = field(default_factory=list)
+    stop_reason: str | None = None  # set when ``stop_when`` asked the solver to stop (write now and end)
 
     @property
     def seconds_per_step(self) -> float:
@@ -524,8 +548,15 @@ def foam_env() -> dict[str, str]:
 
 def run_foam_app(app: str, case_dir: Path, args: Sequence[str] = (), log_path: Path | None = None,
                  progress: Progress | None = None, ranks: int = 1, end_time: float | None = None,
-                 progress_span: tuple[float, float] = (0.0, 1.0), residual_limit: float = 1e3) -> FoamLog:
+                 progress_span: tuple[float, float] = (0.0, 1.0), residual_limit: float = 1e3,
+                 stop_when: Callable[[FoamLog], str | None] | None = None) -> FoamLog:
     """Run OpenFOAM binary ``app`` on ``case_dir`` and return the parsed :class:`FoamLog`.
+
+    ``stop_when`` is called at every ``Time =`` line (the previous iteration's residuals are in
+    ``log.residuals[-1]``); when it returns a reason the solver gets SIGUSR1, which
+    ``-opt-switch stopAtWriteNowSignal=10`` turns into "finish this step, write it and end"
+    (OpenFOAM reduces the flag over ranks, so mpirun's forwarding is parallel-safe); the reason
+    lands in ``FoamLog.stop_reason``.
 
     ``ranks > 1`` runs ``mpirun -np ranks app -parallel`` (the case must be decomposed). The log
     streams to ``log_path`` (default ``case_dir/log.<app>``); every ``Time =`` line reports
@@ -536,6 +567,8 @@ def run_foam_app(app: str, case_dir: Path, args: Sequence[str] = (), log_path: P
     log_path = Path(log_path or case_dir / f"log.{app}")
     log_path.parent.mkdir(parents=True, exist_ok=True)
     command = [app, "-case", str(case_dir), *args]
+    if stop_when is not None:
+        command += ["-opt-switch", f"stopAtWriteNowSignal={int(signal.SIGUSR1)}"]
     if ranks > 1:
         if shutil.which("mpirun") is None:
             raise FoamRunError("mpirun is not installed", hint="apt-get install -y openmpi-bin, or use ranks=1")
@@ -572,6 +605,11 @@ def run_foam_app(app: str, case_dir: Path, args: Sequence[str] = (), log_path: P
                 parsed.stamps.append(tick)
                 if not math.isfinite(value):
                     failure = failure or f"time became {value}"
+                if stop_when is not None and parsed.stop_reason is None and failure is None:
+                    reason = stop_when(parsed)
+                    if reason is not None:
+                        parsed.stop_reason = reason
+                        process.send_signal(signal.SIGUSR1)
                 if progress is not None and end_time:
                     fraction = span_start + (span_end - span_start) * min(1.0, value / end_time)
                     last = parsed.residuals[-1] if parsed.residuals else {}

@@ -179,7 +179,9 @@ def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_di
             raise InputError(f"patch {p.id!r} has no faces in the mesh", hint="check its position in scene.json")
         patches.append(PatchInfo(id=name, kind=p.kind, group="inlet" if p.kind == "supply" else "outlet",
                                  centre=p.centre, size=p.size, area_m2=p.area, mesh_faces=faces,
-                                 velocity=p.velocity, k=p.k, epsilon=p.epsilon, concentration=p.concentration))
+                                 velocity=p.velocity, k=p.k, epsilon=p.epsilon, concentration=p.concentration,
+                                 design_flow_m3s=p.design_flow_m3s if p.kind == "supply" else
+                                 (p.flow_lps / 1000 if p.flow_lps else None)))
     info = CaseInfo(configuration=configuration, room_size=scene.shell.size, volume_m3=report.total_volume_m3,
                     cells=report.cells, base_cell_m=settings.base_cell_m, patches=patches,
                     monitors={m.id: m.position for m in scene.monitors},

@@ -50,7 +50,7 @@ def load_scene(path: Path) -> Scene:
     return parse_model(Scene, data, "scene.json")
 
 
-@stage("mesh", version="1", params=MeshParams, inputs={"scene": "scene.json"},
+@stage("mesh", version="2", params=MeshParams, inputs={"scene": "scene.json"},
        outputs={"case": "meshed OpenFOAM case folder with roomflow_case.json",
                 "mesh_report": "checkMesh report JSON (cells, non-orthogonality, skewness, volume)"},
        resources="mpi")

@@ -9,7 +9,8 @@ import numpy as np
 
 from roomflow.core.errors import InputError
 from roomflow.metrics.clearance import decay_metrics
-from roomflow.core.contracts.metrics import ConfigurationMetrics, MassBalance, MonitorMetrics, WhatIfRow
+from roomflow.core.contracts.metrics import (AREA_WARNING, FLOW_TOLERANCE, ConfigurationMetrics, MassBalance,
+                                             MonitorMetrics, VentFlow, WhatIfRow)
 from roomflow.metrics.results_folder import SolveResults
 
 FluxIntegration = Literal["auto", "step_end", "trapezoid"]
@@ -40,6 +41,39 @@ def flux_time_integral(times_s: np.ndarray, flux: np.ndarray, rule: FluxIntegrat
         return float(np.sum(flux * np.diff(np.concatenate([[0.0], times_s])))), rule
     head = float(flux[0] * times_s[0]) if times_s[0] > 0 else 0.0
     return head + float(np.trapezoid(flux, times_s)), rule
+
+
+def vent_flows(records: list[dict], supply_flow_m3s: float) -> tuple[list[VentFlow], bool | None, list[str]]:
+    """Per-vent flow and area checks from case_info's ``vents``; (vents, flow check, warnings).
+
+    The flow check: every supply within 1 % of its design flow, the exhausts together within 1 %
+    of the supply (p = 0 at the exhausts balances it), exhausts with a design flow within 1 %."""
+    vents, warnings, checks = [], [], []
+    for record in records:
+        design, imposed, nominal = record.get("design_flow_m3s"), record["imposed_flow_m3s"], record["nominal_area_m2"]
+        meshed = record.get("meshed_area_m2")
+        area_difference = meshed / nominal - 1 if meshed is not None and nominal > 0 else None
+        flow_error = imposed / design - 1 if design else None
+        flow_ok = abs(flow_error) <= FLOW_TOLERANCE if flow_error is not None else None
+        if flow_ok is not None and (record["kind"] == "supply" or design is not None):
+            checks.append(flow_ok)
+        if flow_ok is False:
+            warnings.append(f"FLOW CHECK FAILS: {record['kind']} {record['id']} carries {1000 * imposed:.3g} L/s, "
+                            f"design {1000 * design:.3g} L/s ({100 * flow_error:+.1f}%)")
+        if area_difference is not None and abs(area_difference) > AREA_WARNING:
+            warnings.append(f"{record['kind']} {record['id']}: meshed area {meshed:.4g} m2 differs from the nominal "
+                            f"{nominal:.4g} m2 by {100 * area_difference:+.0f}% (a finer mesh near the vent fixes it)")
+        vents.append(VentFlow(id=record["id"], kind=record["kind"], design_flow_m3s=design, imposed_flow_m3s=imposed,
+                              nominal_area_m2=nominal, meshed_area_m2=meshed, area_difference=area_difference,
+                              flow_error=flow_error, flow_ok=flow_ok))
+    exhausted = sum(v.imposed_flow_m3s for v in vents if v.kind == "exhaust")
+    if vents and exhausted:
+        balance = exhausted / supply_flow_m3s - 1
+        checks.append(abs(balance) <= FLOW_TOLERANCE)
+        if abs(balance) > FLOW_TOLERANCE:
+            warnings.append(f"FLOW CHECK FAILS: exhausts carry {1000 * exhausted:.3g} L/s against "
+                            f"{1000 * supply_flow_m3s:.3g} L/s supplied ({100 * balance:+.1f}%: continuity not converged)")
+    return vents, (all(checks) if checks else None), warnings
 
 
 def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0.01,
@@ -74,7 +108,9 @@ def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0
     efficiency = tau_n / (2 * room_mean_age) if room_mean_age else None
 
     flux_times, total_flux = results.outlet_flux.column("time_s"), results.outlet_flux.column("total")
-    outflow, rule = flux_time_integral(flux_times, total_flux, flux_integration, info.scalar_dt_s)
+    second_order = info.scalar_time_scheme == "backward" and flux_integration == "auto"  # BDF2: trapezoid-consistent
+    outflow, rule = flux_time_integral(flux_times, total_flux, "trapezoid" if second_order else flux_integration,
+                                       info.scalar_dt_s)
     removed = volume * (mean_c0 - mean_c[-1])
     if abs(flux_times[-1] - mean_times[-1]) > 1e-6 * max(1.0, mean_times[-1]):
         warnings.append(f"outlet flux ends at {flux_times[-1]:g} s but the volume average at {mean_times[-1]:g} s")
@@ -90,13 +126,19 @@ def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0
     removal = (outflow / flow) / mean_integral if mean_integral > 0 else None
     mean_end = mean_c[-1] / mean_c0
     removal_end = (total_flux[-1] / flow / mean_c0) / mean_end if mean_end > 1e-12 else None
+    vents, flow_ok, vent_warnings = vent_flows(info.vents, flow)
+    warnings += vent_warnings
+    designs = [v.design_flow_m3s for v in vents if v.kind == "supply" and v.design_flow_m3s]
+    if info.convergence is not None and not info.convergence.converged:
+        warnings.append(f"NOT CONVERGED: {info.convergence.reason}")
     return ConfigurationMetrics(
         configuration=name, volume_m3=volume, supply_flow_m3s=flow, nominal_time_constant_s=tau_n,
         air_changes_per_hour=3600 * flow / volume, cells=info.cells, turbulence_model=info.turbulence_model,
         monitors=monitors, volume_average=volume_figures, room_mean_age_s=room_mean_age,
         air_change_efficiency=efficiency, contaminant_removal_effectiveness=removal,
         contaminant_removal_effectiveness_end=removal_end, well_mixed_t50_s=math.log(2) * tau_n,
-        mass_balance=balance, warnings=warnings)
+        mass_balance=balance, design_supply_flow_m3s=sum(designs) if designs else None, vents=vents,
+        flow_ok=flow_ok, convergence=info.convergence, warnings=warnings)
 
 
 def what_if_table(runs: dict[str, ConfigurationMetrics], baseline: str | None) -> list[WhatIfRow]:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from roomflow.core.contracts.metrics import ConvergenceRecord
 from roomflow.core.errors import InputError
 
 
@@ -33,6 +34,10 @@ class CaseInfo(BaseModel):
     scalar_end_time_s: float | None = None
     exhaust_patches: list[str] = Field(default_factory=list)
     supply_patches: list[str] = Field(default_factory=list)
+    vents: list[dict] = Field(default_factory=list, description="per vent: design/imposed flow, nominal/meshed area")
+    convergence: ConvergenceRecord | None = None
+    scalar_steps: str = Field(default="fixed", description="fixed | adaptive (one probe sample per solver step either way)")
+    scalar_time_scheme: str = Field(default="Euler", description="Euler (fixed step) | backward (adaptive step)")
 
 
 @dataclass

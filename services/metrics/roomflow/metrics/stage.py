@@ -30,7 +30,7 @@ class MetricsParams(StageParams):
                                         description="what-if baseline (the first configuration when absent)")
 
 
-@stage("metrics", version="1", params=MetricsParams,
+@stage("metrics", version="2", params=MetricsParams,
        inputs={"results*": "solve results folder per configuration: results:<configuration>",
                "scene": "scene.json (optional: monitor labels)"},
        optional_inputs=("scene",),

@@ -58,6 +58,44 @@ def bench_cfd(base_cell_m: float = 0.1, iterations: int = 200, scalar_steps: int
         shutil.rmtree(root, ignore_errors=True)
 
 
+def scalar_share(base_cell_m: float = 0.125, iterations: int = 300) -> list[dict]:
+    """The scalar phase's share of the solve: today's fixed step (V/Q / 200, the baseline) against the
+    adaptive step, on the same mesh in the same run; one dict per variant."""
+    root = Path(tempfile.mkdtemp(prefix="bench_cfd_share_"))
+    try:
+        started = time.perf_counter()
+        _, report = build_case(tiny_room_scene(), "occupants",
+                               PRESETS["coarse"].model_copy(update={"base_cell_m": base_cell_m}), root / "case")
+        mesh_seconds = time.perf_counter() - started
+        rows = []
+        for label, cap in (("fixed V/Q/200 (baseline)", None), ("adaptive", SolveParams().scalar_max_dt_time_constants)):
+            params = SolveParams(iterations=iterations, scalar_max_dt_time_constants=cap)
+            info = solve_case(root / "case", params, root / f"work_{cap}", root / f"results_{cap}")
+            walls = info["wall_seconds"]
+            rows.append({"variant": label, "cells": info["cells"], "iterations": info["simple_iterations"],
+                         "scalar_steps": info["scalar_step_count"], "simple_s": walls["simple"],
+                         "scalar_s": walls["scalar"], "scalar_share": walls["scalar"] / (walls["simple"] + walls["scalar"]),
+                         "us_per_cell_iteration": 1e6 * info["seconds_per_simple_iteration"] / info["cells"]})
+        print(f"mesh: {report.cells} cells in {mesh_seconds:.1f} s = {report.cells / mesh_seconds:.0f} cells/s")
+        for row in rows:
+            print(f"{row['variant']}: {row['cells']} cells, SIMPLE {row['iterations']} it {row['simple_s']:.1f} s "
+                  f"({row['us_per_cell_iteration']:.1f} us/cell/iteration), scalar {row['scalar_steps']} steps "
+                  f"{row['scalar_s']:.1f} s = {100 * row['scalar_share']:.0f}% of the solve "
+                  f"(baseline {100 * rows[0]['scalar_share']:.0f}%)")
+        return rows
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def main(quick: bool = False) -> list[dict]:
+    """`make bench` entry: the scalar share (baseline beside adaptive) and, unless ``quick``, the
+    serial against 2-rank solver speed."""
+    rows = scalar_share()
+    if not quick:
+        rows += bench_cfd()
+    return rows
+
+
 if __name__ == "__main__":
     logging.basicConfig(level=logging.WARNING)
     bench_cfd(*(float(a) if i == 0 else int(a) for i, a in enumerate(sys.argv[1:3])))

@@ -55,3 +55,21 @@ def function_object_table(case_dir: Path, name: str, file_name: str) -> np.ndarr
     if not tables:
         raise FileNotFoundError(f"function object {name!r} wrote no {file_name} under {root}")
     return np.concatenate(tables, axis=0)
+
+
+def function_object_header(case_dir: Path, name: str, file_name: str, key: str) -> str | None:
+    """The value of a ``# key : value`` header line of a function object's table (first start
+    time), e.g. surfaceFieldValue's ``Area``; None when absent."""
+    root = Path(case_dir) / "postProcessing" / name
+    folders = sorted((p for p in root.iterdir() if p.is_dir()), key=lambda p: float(p.name)) if root.exists() else []
+    for folder in folders:
+        path = folder / file_name
+        if not path.exists():
+            continue
+        for line in path.read_text().splitlines():
+            if not line.startswith("#"):
+                break
+            label, _, value = line[1:].partition(":")
+            if label.strip() == key:
+                return value.strip()
+    return None

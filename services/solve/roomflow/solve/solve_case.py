@@ -15,6 +15,7 @@ import math
 import shutil
 import time
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -23,7 +24,8 @@ from roomflow.core.errors import InputError
 from roomflow.core.contracts.case import CaseInfo, load_case_info
 from roomflow.core.params import StageParams
 from roomflow.core.progress import Progress
-from roomflow.solve.fields import function_object_table, read_internal_field
+from roomflow.solve.convergence import ConvergenceCriteria, ConvergenceMonitor
+from roomflow.solve.fields import function_object_header, function_object_table, read_internal_field
 from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams, TurbulenceModel, patch_flux_function,
                                  probes_function, run_foam_app, turbulence_fields, volume_average_function,
                                  write_scalar_case, write_steady_case)
@@ -34,13 +36,23 @@ log = logging.getLogger("roomflow.solve.solve_case")
 class SolveParams(StageParams):
     """Parameters of the solve stage (defaults: METHOD.md steps 15-16)."""
 
-    iterations: int = Field(default=1000, ge=1, description="SIMPLE iterations (fixed budget)")
+    iterations: int = Field(default=1000, ge=1, description="SIMPLE iteration cap (the solve stops earlier once "
+                                                            "converged; see convergence)")
+    convergence: ConvergenceCriteria = Field(default_factory=ConvergenceCriteria,
+                                             description="residual and monitor-speed stop test")
+    supply_bc: Literal["flow", "velocity"] = Field(
+        default="flow", description="flow: flowRateInletVelocity with the design flow (whatever area the mesh cut); "
+                                    "velocity: METHOD.md's fixedValue velocity (the flow then follows the meshed area)")
     turbulence_model: TurbulenceModel = Field(default="kEpsilon", description="kEpsilon | realizableKE | kOmegaSST")
     scalar_end_time_s: float | None = Field(default=None, gt=0,
                                             description="scalar window T, s (default: end_time_constants x V/Q)")
     scalar_dt_s: float | None = Field(default=None, gt=0, description="scalar time step, s (default: V/Q / steps_per_time_constant)")
     end_time_constants: float = Field(default=4.0, gt=0, description="default window in nominal time constants V/Q")
-    steps_per_time_constant: int = Field(default=200, ge=10, description="default scalar steps per V/Q")
+    steps_per_time_constant: int = Field(default=200, ge=10, description="default first scalar steps per V/Q")
+    scalar_max_dt_time_constants: float | None = Field(
+        default=0.05, gt=0, description="adaptive scalar step: second-order implicit (backward, BDF2) from the first step, "
+                                        "growing x1.2 per step up to this x V/Q; None, or a given scalar_dt_s: METHOD's "
+                                        "fixed-step implicit Euler")
     schmidt_turbulent: float = Field(default=0.7, gt=0, description="turbulent Schmidt number Sc_t")
     nu: float = Field(default=1.5e-5, gt=0, description="kinematic viscosity = molecular diffusivity D, m^2/s")
     inlet_turbulent_diffusion: bool = Field(
@@ -62,30 +74,50 @@ def copy_writable(source: Path, destination: Path) -> None:
     destination.mkdir(parents=True, exist_ok=True)
 
 
-def patch_groups(info: CaseInfo) -> PatchGroups:
-    """Boundary-condition groups from a meshed case's patches."""
+def patch_groups(info: CaseInfo, supply_bc: str = "flow") -> PatchGroups:
+    """Boundary-condition groups from a meshed case's patches (supplies by design flow unless
+    ``supply_bc == "velocity"`` or the case carries no flow)."""
+    def flow(p) -> float | None:
+        if supply_bc == "velocity":
+            return None
+        return p.design_flow_m3s if p.design_flow_m3s is not None else abs(p.velocity[2]) * p.area_m2
+
     return PatchGroups(
-        inlets=[InletPatch(name=p.id, velocity=p.velocity, k=p.k, epsilon=p.epsilon, concentration=p.concentration)
+        inlets=[InletPatch(name=p.id, velocity=p.velocity, k=p.k, epsilon=p.epsilon, concentration=p.concentration,
+                           flow_m3s=flow(p))
                 for p in info.patches if p.group == "inlet"],
         outlets=[p.id for p in info.patches if p.group == "outlet"])
 
 
 def _run(app: str, case_dir: Path, logs: Path, ranks: int, progress: Progress | None = None,
          end_time: float | None = None, span: tuple[float, float] = (0.0, 1.0), args: tuple[str, ...] = (),
-         tag: str = "") -> FoamLog:
+         tag: str = "", stop_when=None) -> FoamLog:
     """Run ``app`` serial, or decomposed on ``ranks`` ranks (decomposePar before, not after)."""
     name = f"log.{app}{tag}"
     if ranks > 1 and app not in ("decomposePar", "reconstructPar", "postProcess"):
         run_foam_app("decomposePar", case_dir, ["-force"], log_path=logs / f"log.decomposePar{tag}")
         return run_foam_app(app, case_dir, args, log_path=logs / name, progress=progress, ranks=ranks,
-                            end_time=end_time, progress_span=span)
+                            end_time=end_time, progress_span=span, stop_when=stop_when)
     return run_foam_app(app, case_dir, args, log_path=logs / name, progress=progress, end_time=end_time,
-                        progress_span=span)
+                        progress_span=span, stop_when=stop_when)
 
 
 def _last_flow(case_dir: Path, patch: str) -> float:
     """Volumetric flow through ``patch`` at the last iteration (sum of phi, m^3/s, + outward)."""
     return float(function_object_table(case_dir, f"flow_{patch}", "surfaceFieldValue.dat")[-1, 1])
+
+
+def _meshed_area(case_dir: Path, patch: str) -> float | None:
+    """Area of the faces the mesh cut into ``patch`` (surfaceFieldValue's header), m^2."""
+    value = function_object_header(case_dir, f"flow_{patch}", "surfaceFieldValue.dat", "Area")
+    return float(value) if value is not None else None
+
+
+def vent_records(case_dir: Path, info: CaseInfo) -> list[dict]:
+    """Per vent: design and imposed flow (m^3/s), nominal and meshed area (m^2), faces."""
+    return [{"id": p.id, "kind": p.kind, "design_flow_m3s": p.design_flow_m3s,
+             "imposed_flow_m3s": abs(_last_flow(case_dir, p.id)), "nominal_area_m2": p.area_m2,
+             "meshed_area_m2": _meshed_area(case_dir, p.id), "mesh_faces": p.mesh_faces} for p in info.patches]
 
 
 def _slices(case_dir: Path, time_name: str, info: CaseInfo, height: float, logs: Path) -> dict[str, np.ndarray]:
@@ -137,7 +169,7 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
 
     Raises FoamRunError (logs kept in results_dir/logs) if a solver fails or diverges."""
     info = load_case_info(case_dir)
-    groups = patch_groups(info)
+    groups = patch_groups(info, params.supply_bc)
     if not groups.inlets or not groups.outlets:
         raise InputError(f"case {case_dir} needs inlet and outlet patches", hint="re-mesh with supply and exhaust patches")
     results_dir.mkdir(parents=True, exist_ok=True)
@@ -152,10 +184,19 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     copy_writable(case_dir / "system", steady / "system")
     physics = PhysicsParams(turbulence_model=params.turbulence_model, nu=params.nu, iterations=params.iterations)
     flows = {f"flow_{p.id}": patch_flux_function(p.id, None) for p in info.patches}
+    monitor_names = list(info.monitors)
+    if monitor_names:
+        flows["monitor_U"] = probes_function(list(info.monitors.values()), ("U",))
     write_steady_case(steady, groups, physics, flows, ranks=params.ranks)
     walls["case_write"] += time.perf_counter() - started
 
-    simple_log = _run("simpleFoam", steady, logs, params.ranks, progress, params.iterations, (0.0, 0.6))
+    monitor = ConvergenceMonitor(params.convergence, steady / "postProcessing/monitor_U/0/U" if monitor_names else None,
+                                 monitor_names, params.iterations)
+    simple_log = _run("simpleFoam", steady, logs, params.ranks, progress, params.iterations, (0.0, 0.6),
+                      stop_when=monitor)
+    convergence = monitor.record(simple_log)
+    if not convergence.converged:
+        log.warning("%s: SIMPLE not converged: %s", info.configuration, convergence.reason)
     if params.ranks > 1:
         run_foam_app("reconstructPar", steady, ["-latestTime"], log_path=logs / "log.reconstructPar")
     steady_time = _latest_time(steady)
@@ -165,6 +206,9 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     end_time = params.scalar_end_time_s or params.end_time_constants * tau
     dt = params.scalar_dt_s or _nice_step(tau / params.steps_per_time_constant)
     end_time = dt * math.ceil(end_time / dt - 1e-9)
+    max_dt = params.scalar_max_dt_time_constants * tau \
+        if params.scalar_max_dt_time_constants and params.scalar_dt_s is None else None  # a given step stays fixed
+    adaptive = max_dt is not None and max_dt > dt
 
     started = time.perf_counter()
     scalar = work_dir / "scalar"
@@ -174,7 +218,8 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
                  **{f"flux_{name}": patch_flux_function(name, "C") for name in outlet_flow}}
     write_scalar_case(scalar, steady, steady_time, groups, params.turbulence_model, end_time, dt, params.nu,
                       functions, ranks=params.ranks, schmidt_turbulent=params.schmidt_turbulent,
-                      inlet_turbulent_diffusion=params.inlet_turbulent_diffusion)
+                      inlet_turbulent_diffusion=params.inlet_turbulent_diffusion, max_delta_t=max_dt,
+                      time_scheme="backward" if adaptive else "Euler")
     walls["case_write"] += time.perf_counter() - started
     scalar_log = _run("pimpleFoam", scalar, logs, params.ranks, progress, end_time, (0.6, 0.97), tag=".scalar")
 
@@ -188,8 +233,12 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     case_info = {
         "configuration": info.configuration, "volume_m3": info.volume_m3, "supply_flow_m3s": supply_flow,
         "cells": info.cells, "monitors": {k: list(v) for k, v in monitors},
-        "turbulence_model": params.turbulence_model, "simple_iterations": params.iterations,
-        "final_residuals": simple_log.final_residuals, "scalar_dt_s": dt, "scalar_end_time_s": end_time,
+        "turbulence_model": params.turbulence_model, "simple_iterations": convergence.iterations,
+        "simple_iteration_cap": params.iterations, "convergence": convergence.model_dump(),
+        "supply_bc": params.supply_bc, "vents": vent_records(steady, info),
+        "final_residuals": simple_log.final_residuals, "scalar_dt_s": None if adaptive else dt, "scalar_end_time_s": end_time,
+        "scalar_first_dt_s": dt, "scalar_max_dt_s": max_dt if adaptive else dt,
+        "scalar_steps": "adaptive" if adaptive else "fixed", "scalar_time_scheme": "backward" if adaptive else "Euler", "scalar_step_count": len(scalar_log.times),
         "wall_seconds": {k: round(v, 4) for k, v in walls.items()}, "ranks": params.ranks,
         "exhaust_patches": list(outlet_flow), "supply_patches": [p.id for p in info.patches if p.group == "inlet"],
         "exhaust_flow_m3s": outlet_flow, "nominal_time_constant_s": tau,

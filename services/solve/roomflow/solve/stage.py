@@ -9,7 +9,7 @@ from roomflow.solve.solve_case import SolveParams
 from roomflow.core.stages import StageContext, stage
 
 
-@stage("solve", version="1", params=SolveParams, inputs={"case": "meshed case folder from the mesh stage"},
+@stage("solve", version="2", params=SolveParams, inputs={"case": "meshed case folder from the mesh stage"},
        outputs={"results": "folder: case_info.json, probes.csv, volume_average.csv, outlet_flux.csv, "
                            "slice_horizontal.csv, slice_vertical.csv, residuals.csv, logs/"},
        resources="mpi")
@@ -23,5 +23,6 @@ def solve_stage(ctx: StageContext, params: SolveParams) -> dict[str, Path]:
     info = solve_case(ctx.inputs["case"], params, ctx.work_dir / "solve_work", results, ctx.progress)
     ctx.figures.update(cells=info["cells"], supply_flow_m3s=info["supply_flow_m3s"],
                        simple_seconds=info["wall_seconds"]["simple"], scalar_seconds=info["wall_seconds"]["scalar"],
-                       final_residuals=info["final_residuals"])
+                       final_residuals=info["final_residuals"], converged=info["convergence"]["converged"],
+                       simple_iterations=info["simple_iterations"])
     return {"results": results}

@@ -28,6 +28,9 @@ class PatchInfo(BaseModel):
     area_m2: float = Field(description="nominal rectangle area, m^2")
     mesh_faces: int = Field(description="ceiling faces cut into the patch")
     velocity: tuple[float, float, float] = Field(description="supply velocity, m/s (exhausts: zeroGradient)")
+    design_flow_m3s: float | None = Field(
+        default=None, gt=0, description="design volumetric flow, m^3/s: imposed at supplies (flowRateInletVelocity); "
+                                        "exhausts: the scene's flow_lps if given, else None (p = 0 balances the supply)")
     k: float
     epsilon: float
     concentration: float

@@ -31,6 +31,41 @@ class DecayMetrics(BaseModel):
         default=None, description="nominal time constant / local mean age (1 = fully mixed)")
 
 
+class ConvergenceRecord(BaseModel):
+    """How the steady SIMPLE solve ended (see roomflow.solve.convergence for the criteria)."""
+
+    converged: bool
+    iterations: int = Field(description="SIMPLE iterations run")
+    iteration_cap: int
+    reason: str
+    final_residuals: dict[str, float] = Field(description="initial residual of the last iteration per field")
+    tolerance: float = Field(description="initial-residual tolerance of U, k, epsilon/omega")
+    pressure_tolerance: float = Field(description="initial-residual tolerance of p")
+    monitor_change: dict[str, float] = Field(
+        default_factory=dict, description="(max - min) / |U| of each monitor's speed over the last window")
+    monitor_change_limit: float
+    monitor_window: int = Field(description="iterations of the monitor window")
+
+
+class VentFlow(BaseModel):
+    """Design against imposed flow and nominal against meshed area of one vent patch."""
+
+    id: str
+    kind: str = Field(description="supply | exhaust")
+    design_flow_m3s: float | None = Field(description="scene flow (L/s / 1000, or -velocity_z x nominal area); "
+                                                      "exhausts: None unless the scene gives one")
+    imposed_flow_m3s: float = Field(description="|sum of phi| through the patch at the last iteration, m^3/s")
+    nominal_area_m2: float
+    meshed_area_m2: float | None = Field(description="area of the faces the mesh cut, m^2")
+    area_difference: float | None = Field(description="meshed / nominal area - 1")
+    flow_error: float | None = Field(description="imposed / design flow - 1")
+    flow_ok: bool | None = Field(description="|flow_error| <= the 1 % flow check (None: no design flow)")
+
+
+FLOW_TOLERANCE = 0.01
+AREA_WARNING = 0.20
+
+
 class MonitorMetrics(DecayMetrics):
     monitor_id: str
     position: tuple[float, float, float] | None = Field(default=None, description="room frame, m")
@@ -66,6 +101,11 @@ class ConfigurationMetrics(BaseModel):
         description="C_outlet(T) / <C>(T): the late-time (asymptotic) ratio")
     well_mixed_t50_s: float = Field(description="ln 2 x V / Q: t50 of a perfectly mixed room, s")
     mass_balance: MassBalance
+    design_supply_flow_m3s: float | None = Field(default=None, description="sum of the supplies' design flows, m^3/s")
+    vents: list[VentFlow] = Field(default_factory=list)
+    flow_ok: bool | None = Field(default=None, description="every supply within 1 % of its design flow and the exhausts "
+                                                           "carrying the supply within 1 %")
+    convergence: ConvergenceRecord | None = None
     warnings: list[str] = Field(default_factory=list)
 
 

@@ -147,6 +147,9 @@ class VentPatch(_Strict):
     size: Vec2 = Field(description="(width along x, depth along y), metres")
     surface: Literal["ceiling"] = "ceiling"
     velocity: Vec3 = Field(default=(0.0, 0.0, -0.5), description="supply velocity, m/s (room frame)")
+    flow_lps: float | None = Field(
+        default=None, gt=0, description="design volumetric flow, L/s (as on HVAC drawings); the solver imposes it "
+                                        "whatever faces the mesh cuts; default: -velocity_z x nominal area")
     k: float = Field(default=0.015, gt=0, description="supply turbulent kinetic energy, m^2/s^2")
     epsilon: float = Field(default=0.004, gt=0, description="supply dissipation rate, m^2/s^3")
     concentration: float = Field(default=0.0, ge=0, description="supply scalar C")
@@ -162,6 +165,13 @@ class VentPatch(_Strict):
     @property
     def area(self) -> float:
         return self.size[0] * self.size[1]
+
+    @property
+    def design_flow_m3s(self) -> float:
+        """The design volumetric flow, m^3/s: ``flow_lps`` / 1000, else -velocity_z x nominal area."""
+        if self.flow_lps is not None:
+            return self.flow_lps / 1000.0
+        return abs(self.velocity[2]) * self.area
 
 
 class ProceduralTable(_Strict):
