@@ -4,7 +4,7 @@ PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
-APT_PACKAGES := libusb-1.0-0 ffmpeg openfoam openmpi-bin
+APT_PACKAGES := libusb-1.0-0 ffmpeg openfoam openmpi-bin chromium
 export WM_PROJECT_DIR ?= /usr/share/openfoam
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
@@ -12,9 +12,9 @@ export PIP_DISABLE_PIP_VERSION_CHECK := 1
 PYTEST_ARGS ?=
 DEMO_OUT ?= demo-out
 
-.PHONY: setup system venv source-paths demo test test-fast bench proto lint clean
+.PHONY: setup system venv source-paths web demo test test-fast bench proto lint clean
 
-setup: system venv
+setup: system venv web
 
 # System packages through apt-get, only when one is missing.
 system:
@@ -42,6 +42,19 @@ source-paths:
 	@site=$$($(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])"); \
 	rm -f $$site/__editable__*roomflow*; \
 	{ echo "$(CURDIR)/shared"; for d in $(CURDIR)/services/*/; do echo "$${d%/}"; done; } > $$site/roomflow-source.pth
+
+# The editor page (services/editor/web: three.js + esbuild from npm) bundled into the package's
+# static/ folder; rebuilt only when its sources or lock file change. Node comes from apt when missing.
+EDITOR_WEB := services/editor/web
+EDITOR_STATIC := services/editor/roomflow/editor/static
+web: $(EDITOR_STATIC)/editor.js
+$(EDITOR_WEB)/node_modules/.installed: $(EDITOR_WEB)/package-lock.json
+	@command -v npm >/dev/null || { SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null; }
+	@cd $(EDITOR_WEB) && npm ci --no-audit --no-fund --loglevel=error
+	@touch $@
+$(EDITOR_STATIC)/editor.js: $(EDITOR_WEB)/node_modules/.installed $(EDITOR_WEB)/build.mjs $(EDITOR_WEB)/index.html $(EDITOR_WEB)/editor.css $(wildcard $(EDITOR_WEB)/src/*.js)
+	@cd $(EDITOR_WEB) && node build.mjs
 
 demo: setup
 	$(VENV)/bin/roomflow demo --out $(DEMO_OUT)

@@ -19,6 +19,7 @@ from roomflow.core.contracts.scene import (
     MonitorPoint, Occupant, Pose, ProceduralTable, Provenance, RoomShell, Scene, SceneObject, Tier, VentPatch,
 )
 from roomflow.core.errors import InputError
+from roomflow.core.occupancy import choose_chairs
 from roomflow.synth.spec import (
     EXHAUST_SIZE_M, SUPPLY_SIZE_M, ChairRowsLayout, MarkerSpec, RoomSpec, TableRowsLayout, TierSeatsLayout,
 )
@@ -352,8 +353,8 @@ def build_room(spec: RoomSpec, seed: int = 0) -> SynthRoom:
     if spec.occupants.seated > len(chairs):
         raise InputError(f"spec {spec.name!r}: {spec.occupants.seated} seated occupants but only {len(chairs)} chairs",
                          hint="lower occupants.seated")
-    for k, chair_index in enumerate(sorted(rng.choice(len(chairs), size=spec.occupants.seated, replace=False))):
-        occupants.append(Occupant(id=f"person_{k + 1:03d}", posture="seated", chair_id=chairs[chair_index].id))
+    for k, chair_id in enumerate(choose_chairs([c.id for c in chairs], spec.occupants.seated, rng)):
+        occupants.append(Occupant(id=f"person_{k + 1:03d}", posture="seated", chair_id=chair_id))
     standing_info = assets.template_info("mannequin-standing")
     for k, (x, y, yaw) in enumerate(spec.occupants.standing):
         quad = footprint((x, y), yaw, (0.45, standing_info.size[1]))

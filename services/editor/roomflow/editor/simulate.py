@@ -1,0 +1,135 @@
+"""Simulate jobs: mesh -> solve -> metrics of one configuration through the core runner and stage cache.
+
+The steps and their parameters are those of ``roomflow run`` (read from the run's manifest, see
+roomflow.editor.source), run against the run's own store, so a configuration the run (or an
+earlier Simulate) computed comes back from the cache at once. Jobs run one at a time in a
+background thread (in-process executor, or the bus when the server was started with ``--bus``).
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import threading
+import uuid
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from roomflow.core.contracts.job import StageJob, StageResult
+from roomflow.core.contracts.metrics import MetricsReport
+from roomflow.core.execute import execute_job
+from roomflow.core.runner import PipelineSpec, Step, run_pipeline
+from roomflow.core.store.base import ArtifactStore
+from roomflow.editor.api import DecayCurve, Job, ResultRow
+from roomflow.editor.source import CfdSettings
+
+log = logging.getLogger("roomflow.editor.simulate")
+
+
+def configuration_steps(configuration: str, cfd: CfdSettings) -> list[Step]:
+    """mesh-<name>, solve-<name> and a metrics step for that one configuration (ids and params as in a run)."""
+    return [
+        Step(id=f"mesh-{configuration}", stage="mesh", inputs={"scene": "@scene"},
+             params={**cfd.mesh, "configuration": configuration}),
+        Step(id=f"solve-{configuration}", stage="solve", inputs={"case": f"mesh-{configuration}.case"},
+             params=dict(cfd.solve)),
+        Step(id="metrics", stage="metrics", inputs={f"results:{configuration}": f"solve-{configuration}.results",
+                                                    "scene": "@scene"}, params=dict(cfd.metrics)),
+    ]
+
+
+def decay_curve(store: ArtifactStore, results_ref) -> DecayCurve:
+    """The volume-average C*(t) of a solve results folder (volume_average.csv: time_s, C_mean)."""
+    members = store.tree_members(results_ref)
+    table = np.loadtxt(io.BytesIO(store.get_bytes(members["volume_average.csv"])), delimiter=",", skiprows=1, ndmin=2)
+    start = table[0, 1] if len(table) and table[0, 1] > 0 else 1.0
+    return DecayCurve(time_s=[round(float(t), 4) for t in table[:, 0]],
+                      c_star=[round(float(c) / start, 6) for c in table[:, 1]])
+
+
+def result_row(report: MetricsReport, configuration: str) -> ResultRow:
+    figures = report.configurations[configuration]
+    return ResultRow(configuration=configuration, t50_s=figures.volume_average.t50_s,
+                     t90_s=figures.volume_average.t90_s, mean_age_s=figures.room_mean_age_s,
+                     air_changes_per_hour=figures.air_changes_per_hour,
+                     air_change_efficiency=figures.air_change_efficiency, cells=figures.cells)
+
+
+class Simulator:
+    """Queue of simulate jobs against one store; ``bus_executor`` replaces the in-process executor."""
+
+    def __init__(self, store: ArtifactStore, cfd: CfdSettings, work_root: Path,
+                 bus_executor: Callable[[StageJob], StageResult] | None = None) -> None:
+        self.store, self.cfd, self.work_root, self.bus_executor = store, cfd, Path(work_root), bus_executor
+        self._jobs: dict[str, Job] = {}
+        self._lock = threading.Lock()
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="roomflow-simulate")
+
+    def get(self, job_id: str) -> Job | None:
+        with self._lock:
+            job = self._jobs.get(job_id)
+            return job.model_copy() if job else None
+
+    def _update(self, job_id: str, **changes) -> None:
+        with self._lock:
+            self._jobs[job_id] = self._jobs[job_id].model_copy(update=changes)
+
+    def submit(self, scene_bytes: bytes, configuration: str) -> Job:
+        job = Job(id=uuid.uuid4().hex[:12], configuration=configuration, state="queued", progress=0.0,
+                  message="queued")
+        with self._lock:
+            self._jobs[job.id] = job
+        self._pool.submit(self._run, job.id, scene_bytes, configuration)
+        return job
+
+    def wait(self, job_id: str, timeout_s: float) -> Job | None:
+        """The job once done/failed, or as it is after ``timeout_s`` (cached jobs finish well within 1 s)."""
+        import time
+
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            job = self.get(job_id)
+            if job is None or job.state in ("done", "failed"):
+                return job
+            time.sleep(0.02)
+        return self.get(job_id)
+
+    def _run(self, job_id: str, scene_bytes: bytes, configuration: str) -> None:
+        steps = configuration_steps(configuration, self.cfd)
+        index = {f"{step.id}": k for k, step in enumerate(steps)}
+        done_cached: list[bool] = []
+
+        def report(step_id: str, fraction: float, message: str) -> None:
+            k = index.get(step_id, 0)
+            self._update(job_id, state="running", progress=round(min(0.99, (k + fraction) / len(steps)), 4),
+                         message=f"{step_id}: {message}".rstrip(": "))
+
+        def executor(stage_job: StageJob) -> StageResult:
+            step_id = stage_job.job_id.split("-", 1)[1]
+            report(step_id, 0.0, "started")
+            if self.bus_executor is not None:
+                return self.bus_executor(stage_job)
+            return execute_job(stage_job, self.store, work_root=self.work_root, show_bar=False,
+                               progress_listener=lambda fraction, message: report(step_id, fraction, message))
+
+        def on_step(step: Step, result: StageResult) -> None:
+            done_cached.append(result.cached)
+            report(step.id, 1.0, "cached" if result.cached else f"done in {result.wall_seconds:.1f} s")
+
+        try:
+            self._update(job_id, state="running", message="storing the scene")
+            scene_ref = self.store.put_bytes(scene_bytes, media_type="application/json", name="scene.json")
+            manifest = run_pipeline(PipelineSpec(steps=steps), self.store, given={"scene": scene_ref},
+                                    executor=executor, run_id=f"edit{job_id}", on_step=on_step)
+            report_model = MetricsReport.model_validate_json(
+                self.store.get_bytes(manifest.output("metrics", "metrics")))
+            curve = decay_curve(self.store, manifest.output(f"solve-{configuration}", "results"))
+            self._update(job_id, state="done", progress=1.0, message="done", cached=all(done_cached),
+                         row=result_row(report_model, configuration), curve=curve)
+        except Exception as error:  # noqa: BLE001 - reported to the page as the job's error
+            message = getattr(error, "message", None) or f"{type(error).__name__}: {error}"
+            log.warning("simulate %s failed: %s", configuration, message)
+            self._update(job_id, state="failed", message="failed", error=message)
