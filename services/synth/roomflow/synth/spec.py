@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from roomflow.core.contracts.scene import ProceduralTable
 from roomflow.core.errors import InputError
@@ -28,7 +28,7 @@ EXHAUST_SIZE_M = (0.60, 0.30)
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)  # every float a finite number
 
 
 class Region(_Spec):
@@ -38,6 +38,13 @@ class Region(_Spec):
     y0: float
     x1: float
     y1: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Region":
+        if self.x0 > self.x1 or self.y0 > self.y1:
+            raise ValueError(f"region is inverted (x0 {self.x0} > x1 {self.x1} or y0 {self.y0} > y1 {self.y1}): "
+                             "give x0 <= x1 and y0 <= y1")
+        return self
 
 
 class TableRowsLayout(_Spec):
@@ -161,6 +168,21 @@ class RoomSpec(_Spec):
     monitors: list[tuple[float, float]] | None = Field(default=None, description="(x, y) of monitors at 1.1 m above the floor; default: room centre")
     path: PathSpec = Field(default_factory=PathSpec)
     frames: int = Field(default=40, ge=1, description="default number of frames")
+
+    @model_validator(mode="after")
+    def _inside(self) -> "RoomSpec":
+        """The room has a positive size; every region, object and vent lies on its floor/ceiling."""
+        if any(value <= 0 for value in self.size):
+            raise ValueError(f"size {self.size}: every room dimension must be positive metres")
+        lx, ly, _ = self.size
+        places = [(f"layouts[{i}].region", (layout.region.x0, layout.region.y0, layout.region.x1, layout.region.y1))
+                  for i, layout in enumerate(self.layouts) if hasattr(layout, "region")]
+        places += [(f"objects[{i}].position", (*item.position, *item.position)) for i, item in enumerate(self.objects)]
+        places += [(f"vents[{i}].centre", (*item.centre, *item.centre)) for i, item in enumerate(self.vents)]
+        for where, (x0, y0, x1, y1) in places:
+            if x0 < 0 or y0 < 0 or x1 > lx or y1 > ly:
+                raise ValueError(f"{where} ({x0}, {y0})..({x1}, {y1}) is outside the room 0..{lx} x 0..{ly} m")
+        return self
 
 
 def parse_spec(data: dict, source: str = "spec") -> RoomSpec:

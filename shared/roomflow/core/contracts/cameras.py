@@ -16,11 +16,13 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from roomflow.core.contracts.paths import path_problem
+
 
 class CameraView(BaseModel):
     """One pinhole view. Images are stored next to the camera set (a TREE artifact) by ``image``."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     name: str = Field(min_length=1, description="unique view name, e.g. 'frame0003_v5'")
     image: str = Field(description="image path relative to the images tree, e.g. 'frame0003_v5.jpg'")
@@ -35,6 +37,13 @@ class CameraView(BaseModel):
     frame_index: int | None = Field(default=None, description="index of the source 360 frame")
     rotation_from_panorama: list[list[float]] | None = Field(
         default=None, description="3x3 camera-from-panorama rotation of this virtual view (rig)")
+
+    @field_validator("image")
+    @classmethod
+    def _relative(cls, value: str) -> str:
+        if (problem := path_problem(value)) is not None:
+            raise ValueError(f"image path {problem}: give a path relative to the images tree")
+        return value
 
     @field_validator("rotation", "rotation_from_panorama")
     @classmethod
@@ -77,7 +86,7 @@ class CameraView(BaseModel):
 class CameraSet(BaseModel):
     """All views of a capture in one frame."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     frame: Literal["sfm", "room"] = "room"
     views: list[CameraView]

@@ -20,9 +20,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from roomflow.core.contracts.loading import describe_validation_error
+from roomflow.core.contracts.paths import path_problem
 from roomflow.core.errors import InputError
 
 CAPTURE_MANIFEST_NAME = "capture.json"
@@ -31,9 +32,19 @@ VIDEO_SUFFIXES = frozenset({".mp4", ".mov", ".mkv", ".avi", ".m4v", ".webm"})
 #: file suffixes of equirect frame images
 IMAGE_SUFFIXES = frozenset({".jpg", ".jpeg", ".png"})
 
+#: every capture model: unknown keys refused, every float finite
+_CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+def _inside_capture(value: str | None) -> str | None:
+    """A path of the capture's own files: relative and inside the capture folder."""
+    if value is not None and (problem := path_problem(value)) is not None:
+        raise ValueError(f"path {problem}: give a path relative to the capture folder")
+    return value
+
 
 class FrameRecord(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = _CONFIG
 
     index: int = Field(ge=0)
     image: str = Field(description="path of the equirect image, e.g. frames/frame_0000.jpg")
@@ -43,11 +54,13 @@ class FrameRecord(BaseModel):
     depth: str | None = Field(default=None, description="truth: path of the depth .npy")
     labels: str | None = Field(default=None, description="truth: path of the labels .npz")
 
+    _paths = field_validator("image", "depth", "labels")(_inside_capture)
+
 
 class MarkerRecord(BaseModel):
     """An ArUco marker on a wall (truth), corners in OpenCV order (top-left, top-right, bottom-right, bottom-left)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = _CONFIG
 
     id: int
     size_m: float = Field(gt=0, description="printed edge length, metres")
@@ -55,7 +68,7 @@ class MarkerRecord(BaseModel):
 
 
 class CaptureManifest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = _CONFIG
 
     kind: str = Field(default="synthetic", description="synthetic | video | frames")
     preset: str | None = None
@@ -70,6 +83,8 @@ class CaptureManifest(BaseModel):
     markers: list[MarkerRecord] = Field(default_factory=list)
     truth_scene: str | None = Field(default="truth/scene.json")
     room_height_m: float | None = Field(default=None, description="measured room height given with the capture")
+
+    _paths = field_validator("video", "truth_scene")(_inside_capture)
 
 
 def load_capture(folder: Path | str | None, *, required: bool = True, hint: str | None = None) -> CaptureManifest | None:

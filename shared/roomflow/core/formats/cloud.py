@@ -51,23 +51,43 @@ def save_cloud(path: Path | str, cloud: np.ndarray) -> Path:
     path = Path(path)
     if cloud.dtype != CLOUD_DTYPE:
         raise InputError(f"save_cloud expects CLOUD_DTYPE records, got {cloud.dtype}")
+    if bad := count_non_finite(cloud):
+        raise InputError(f"{path}: {bad} of {len(cloud)} points have a NaN or infinite coordinate: not saved",
+                         hint="drop non-finite points before saving")
     temporary = path.with_name(path.name + ".tmp.npy")
     np.save(temporary, cloud)
     temporary.replace(path)
     return path
 
 
-def open_cloud(path: Path | str) -> np.ndarray:
-    """Memory-map a cloud file (read-only). Raises InputError naming the file if it is not a cloud."""
+def open_cloud(path: Path | str, check_finite: bool = True) -> np.ndarray:
+    """Memory-map a cloud file (read-only). Raises InputError naming the file if it is not a cloud.
+
+    With ``check_finite`` (default) the coordinates are scanned in chunks and a cloud with any
+    NaN or infinite coordinate is refused, with the count.
+    """
     path = Path(path)
     try:
         cloud = np.load(path, mmap_mode="r")
     except (OSError, ValueError) as error:
         raise InputError(f"{path}: not a roomflow cloud (.npy of CLOUD_DTYPE): {error}") from None
-    if cloud.dtype != CLOUD_DTYPE:
-        raise InputError(f"{path}: cloud records are {cloud.dtype}, expected {CLOUD_DTYPE}",
+    if cloud.dtype != CLOUD_DTYPE or cloud.ndim != 1:
+        raise InputError(f"{path}: cloud records are {cloud.dtype} of shape {cloud.shape}, expected a 1-D array "
+                         f"of {CLOUD_DTYPE}",
                          hint="write clouds with roomflow.core.formats.cloud.save_cloud or CloudWriter")
+    if check_finite and (bad := count_non_finite(cloud)):
+        raise InputError(f"{path}: {bad} of {len(cloud)} points have a NaN or infinite coordinate",
+                         hint="drop them before storing the cloud (xyz = xyz[np.isfinite(xyz).all(axis=1)])")
     return cloud
+
+
+def count_non_finite(cloud: np.ndarray, chunk_points: int = DEFAULT_CHUNK_POINTS) -> int:
+    """Number of records with a NaN or infinite x, y or z (scanned in chunks, never whole)."""
+    bad = 0
+    for _, chunk in iter_chunks(cloud, chunk_points):
+        finite = np.isfinite(chunk["x"]) & np.isfinite(chunk["y"]) & np.isfinite(chunk["z"])
+        bad += int(len(chunk) - np.count_nonzero(finite))
+    return bad
 
 
 def iter_chunks(cloud: np.ndarray, chunk_points: int = DEFAULT_CHUNK_POINTS) -> Iterator[tuple[int, np.ndarray]]:
