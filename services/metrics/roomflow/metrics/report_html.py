@@ -7,6 +7,7 @@ import html
 from pathlib import Path
 
 from roomflow.core.contracts.metrics import MetricsReport
+from roomflow.core.headline import HEADLINE_STYLE, headline_html, headlines
 
 
 def _fmt(value: float | None, digits: int = 1) -> str:
@@ -24,8 +25,9 @@ def render_report(report: MetricsReport, plots: list[Path]) -> str:
              "body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse}"
              "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}"
              ".fail{background:#fdd;color:#900;font-weight:bold}.ok{color:#070}img{max-width:100%}"
-             "figure{display:inline-block;width:48%;margin:0.5%}</style></head><body>",
-             "<h1>Ventilation: contaminant clearance</h1>"]
+             "figure{display:inline-block;width:48%;margin:0.5%}" + HEADLINE_STYLE + "</style></head><body>",
+             "<h1>Ventilation: contaminant clearance</h1>", "<h2>Headline</h2>",
+             headline_html(headlines(report), report.baseline_configuration)]
     if report.failures:
         parts.append("<div class='fail'><p>PROBLEMS:</p><ul>" +
                      "".join(f"<li>{html.escape(f)}</li>" for f in report.failures) + "</ul></div>")

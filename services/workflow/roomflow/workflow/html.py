@@ -10,6 +10,8 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from roomflow.core.contracts.metrics import MetricsReport
+from roomflow.core.headline import HEADLINE_STYLE, headline_html, headlines
 from roomflow.workflow.config import RunConfig
 from roomflow.core.runner import RunManifest
 
@@ -150,6 +152,17 @@ def _shell_rows(evaluation: dict[str, Any] | None) -> list[dict[str, Any]]:
              "tiers true / found": f"{shell['tiers_true']} / {shell['tiers_pred']}"}]
 
 
+def _headline(metrics: dict[str, Any] | None) -> str:
+    """The per-configuration headline (t50, mean age, ACH, ACE, flow, marks) first in the report."""
+    if not metrics:
+        return ""
+    try:
+        report = MetricsReport.model_validate(metrics)
+    except ValueError as error:
+        return f"<p class='bad'>metrics.json could not be read for the headline: {html.escape(str(error)[:200])}</p>"
+    return "<h2>Headline</h2>" + headline_html(headlines(report), report.baseline_configuration)
+
+
 def _metrics_rows(metrics: dict[str, Any] | None) -> list[dict[str, Any]]:
     """The what-if table of a MetricsReport: one row per configuration x monitor (and volume average)."""
     if not metrics:
@@ -179,8 +192,8 @@ def render_html(document: dict[str, Any], found: dict[str, Any]) -> str:
     stage_rows = [{"stage": s["step"], "backend": s["backend"] or "-", "seconds": s["wall_seconds"],
                    "cached": "yes" if s["cached"] else "", "ok": "ok" if s["ok"] else "FAILED",
                    "figures": _flat(s["figures"])} for s in summary["stages"]]
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>roomflow report</title><style>{STYLE}</style></head><body>",
-             "<h1>roomflow ventilation report</h1>",
+    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>roomflow report</title><style>{STYLE}{HEADLINE_STYLE}</style></head><body>",
+             "<h1>roomflow ventilation report</h1>", _headline(document.get("metrics")),
              f"<p>capture <code>{html.escape(summary['capture'])}</code>, run <code>{summary['run_id']}</code>, "
              f"{summary['total_seconds']:.0f} s in total.</p>"]
     if summary.get("error"):

@@ -106,6 +106,9 @@ class ConfigurationMetrics(BaseModel):
     flow_ok: bool | None = Field(default=None, description="every supply within 1 % of its design flow and the exhausts "
                                                            "carrying the supply within 1 %")
     convergence: ConvergenceRecord | None = None
+    physics: str = Field(default="isothermal", description="isothermal | thermal (buoyant Boussinesq)")
+    gci_t50: float | None = Field(default=None, description="Roache GCI (fine grid) of the room-average t50 for the "
+                                                            "mesh preset used; None: none computed")
     warnings: list[str] = Field(default_factory=list)
 
 
