@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
@@ -11,6 +12,10 @@ import numpy as np
 
 from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, IMAGE_SUFFIXES, VIDEO_SUFFIXES, load_capture
 from roomflow.core.errors import InputError
+
+log = logging.getLogger("roomflow.ingest")
+#: fewest decodable frames the pipeline can use (two views to triangulate)
+MIN_FRAMES = 2
 
 
 @dataclass
@@ -22,6 +27,8 @@ class FrameSource:
     times: list[float | None]
     images: list[Path] | None = None  # image files (capture/images kinds)
     video: Path | None = None
+    claimed_frames: int | None = None  # video: the frame count the container states
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def count(self) -> int:
@@ -47,6 +54,7 @@ class FrameSource:
                     continue
                 ok, image = capture.read()
                 if not ok:
+                    log.warning("%s: frame %d does not decode: the frames after it are skipped", self.video, position)
                     break
                 yield position, image
         finally:
@@ -54,23 +62,32 @@ class FrameSource:
 
 
 def _video_source(path: Path) -> FrameSource:
+    """A video's frames, counted by decoding them (a truncated file's container still claims them all)."""
     capture = cv2.VideoCapture(str(path))
     try:
         ok, first = capture.read() if capture.isOpened() else (False, None)
-        if not ok or first is None:
+        claimed = int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) if capture.isOpened() else 0
+        if (not ok or first is None) and claimed <= 0:
             raise InputError(f"cannot decode the video {path}",
                              hint="give an H.264/H.265 MP4 of equirect frames (check it with `ffprobe`)")
         fps = capture.get(cv2.CAP_PROP_FPS) or 30.0
-        count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+        count = 1 if ok and first is not None else 0
+        while count and capture.grab():  # one decoding pass: the frames that really decode
+            count += 1
     finally:
         capture.release()
-    if count <= 0:  # some containers do not state the count: count by grabbing
-        capture = cv2.VideoCapture(str(path))
-        count = 0
-        while capture.grab():
-            count += 1
-        capture.release()
-    return FrameSource("video", list(range(count)), [i / fps for i in range(count)], video=path)
+    source = FrameSource("video", list(range(count)), [i / fps for i in range(count)], video=path,
+                         claimed_frames=claimed if claimed > 0 else None)
+    if claimed > count:
+        text = (f"{path}: only {count} of the {claimed} frames its container lists decode (the file is cut short "
+                "or damaged): using those")
+        log.warning("%s", text)
+        source.warnings.append(text)
+    if count < MIN_FRAMES:
+        raise InputError(f"{path}: only {count} frame(s) decode{f' of the {claimed} listed' if claimed > count else ''}; "
+                         f"the pipeline needs at least {MIN_FRAMES}",
+                         hint="copy the whole video again (it looks truncated) or record a longer walk")
+    return source
 
 
 def open_source(folder: Path) -> FrameSource:
