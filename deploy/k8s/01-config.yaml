@@ -27,3 +27,18 @@ type: Opaque
 stringData:
   ROOMFLOW_S3_ACCESS_KEY: roomflow
   ROOMFLOW_S3_SECRET_KEY: change-me-roomflow-secret
+---
+# NATS credentials (DEVELOPMENT placeholders: replace them). The NATS server reads them through
+# nats-config (environment references), the workers through envFrom: never on a command line.
+apiVersion: v1
+kind: Secret
+metadata:
+  name: roomflow-nats-auth
+  namespace: roomflow
+  labels:
+    app.kubernetes.io/part-of: roomflow
+    app.kubernetes.io/component: config
+type: Opaque
+stringData:
+  ROOMFLOW_NATS_USER: roomflow
+  ROOMFLOW_NATS_PASSWORD: change-me-nats-password

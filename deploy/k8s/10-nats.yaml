@@ -1,5 +1,22 @@
 # NATS with JetStream: one replica StatefulSet with a persistent volume for the streams
 # (ROOMFLOW_JOBS work queue, ROOMFLOW_RESULTS, ROOMFLOW_DEAD; the workers create them).
+# Clients authenticate with the roomflow-nats-auth Secret (user + password, read from the
+# environment by nats.conf below, so the password is in no command line).
+---
+apiVersion: v1
+kind: ConfigMap
+metadata:
+  name: nats-config
+  namespace: roomflow
+  labels:
+    app.kubernetes.io/part-of: roomflow
+    app.kubernetes.io/component: bus
+data:
+  nats.conf: |
+    authorization {
+      user: $ROOMFLOW_NATS_USER
+      password: $ROOMFLOW_NATS_PASSWORD
+    }
 ---
 apiVersion: v1
 kind: Service
@@ -62,6 +79,8 @@ spec:
       - name: nats
         image: nats:2.10-alpine
         args:
+        - -c
+        - /etc/nats/nats.conf
         - -js
         - -sd
         - /data/jetstream
@@ -69,6 +88,9 @@ spec:
         - '8222'
         - --max_file_store
         - 20G
+        envFrom:
+        - secretRef:
+            name: roomflow-nats-auth
         ports:
         - name: client
           containerPort: 4222
@@ -92,6 +114,13 @@ spec:
         volumeMounts:
         - name: data
           mountPath: /data
+        - name: config
+          mountPath: /etc/nats
+          readOnly: true
+      volumes:
+      - name: config
+        configMap:
+          name: nats-config
   volumeClaimTemplates:
   - metadata:
       name: data

@@ -63,6 +63,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '1'
@@ -149,6 +151,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '8'
@@ -235,6 +239,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '4'
@@ -327,6 +333,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '4'
@@ -426,6 +434,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '4'
@@ -512,6 +522,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '2'
@@ -598,6 +610,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '4'
@@ -684,6 +698,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '8'
@@ -784,6 +800,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '32'
@@ -884,6 +902,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '1'
@@ -970,6 +990,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '2'
@@ -1056,6 +1078,8 @@ spec:
             name: roomflow-config
         - secretRef:
             name: roomflow-s3
+        - secretRef:
+            name: roomflow-nats-auth
         resources:
           requests:
             cpu: '1'
