@@ -8,6 +8,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from roomflow.core.contracts.artifact import ArtifactRef
+from roomflow.core.contracts.numbers import require_finite
 from roomflow.core.contracts.paths import name_problem
 
 
@@ -35,6 +36,11 @@ class StageJob(BaseModel):
             if (problem := name_problem(name)) is not None:
                 raise ValueError(f"input name {name!r} {problem}")
         return value
+
+    @field_validator("params")
+    @classmethod
+    def _finite_params(cls, value: dict[str, Any]) -> dict[str, Any]:
+        return require_finite(value)
 
 
 class StageResult(BaseModel):

@@ -272,6 +272,13 @@ class Scene(_Strict):
     monitors: list[MonitorPoint] = Field(default_factory=list)
     configurations: list[Configuration] = Field(default_factory=list)
     metadata: dict[str, Any] = Field(default_factory=dict, description="capture id, scale factor, stage versions")
+
+    @field_validator("metadata")
+    @classmethod
+    def _finite_metadata(cls, value: dict[str, Any]) -> dict[str, Any]:
+        from roomflow.core.contracts.numbers import require_finite
+
+        return require_finite(value)
     warnings: list[str] = Field(default_factory=list, description=(
         "what the reconstruction could not deliver, one line each (e.g. a category that lifted to no points), "
         "for the editor to show"))
