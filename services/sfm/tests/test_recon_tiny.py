@@ -13,10 +13,10 @@ from roomflow.core.progress import Progress
 from roomflow.core.stages import StageContext, get_stage
 
 
-def run_stage(name: str, inputs: dict, work: Path, **params) -> dict:
+def run_stage(name: str, inputs: dict, work: Path, listener=None, **params) -> dict:
     spec = get_stage(name)
-    ctx = StageContext(stage=name, inputs=inputs, work_dir=work, progress=Progress(name, show_bar=False),
-                       log=logging.getLogger("test"))
+    ctx = StageContext(stage=name, inputs=inputs, work_dir=work,
+                       progress=Progress(name, show_bar=False, listener=listener), log=logging.getLogger("test"))
     return spec.func(ctx, spec.params_model(**params))
 
 
@@ -31,9 +31,14 @@ def tiny_capture(tmp_path_factory) -> Path:
 @pytest.mark.slow
 def test_colmap_and_stereo_meet_the_accuracy_targets_on_tiny(tiny_capture, tmp_path):
     frames = run_stage("ingest", {"capture": tiny_capture}, tmp_path / "ingest")["frames"]
-    sfm = run_stage("sfm", {"frames": frames, "capture": tiny_capture}, tmp_path / "sfm", rig={"size_px": 400})
+    events: list[str] = []
+    sfm = run_stage("sfm", {"frames": frames, "capture": tiny_capture}, tmp_path / "sfm",
+                    listener=lambda fraction, message: events.append(message), rig={"size_px": 400})
     report = json.loads(sfm["report"].read_text())
     assert report["registered_share"] >= 0.98
+    # progress of every phase, counted while COLMAP works: 8 frames x 8 views extracted, pairs, frames registered
+    assert "features (views) 64/64" in events and any(e.startswith("matching (view pairs) 1/") for e in events)
+    assert "mapping (frames registered) 2/8" in events and "mapping (frames registered) 8/8" in events
     assert report["truth"]["centre_error_max_m"] < 0.02
     assert report["scale"]["source"] == "markers" and len(report["scale"]["markers"]) >= 3
     assert report["scale"]["markers_scale_error"] < 0.01
@@ -73,3 +78,35 @@ def test_textureless_frames_are_an_input_error(tmp_path):
     frames = run_stage("ingest", {"capture": folder}, tmp_path / "ingest", min_relative_sharpness=0)["frames"]
     with pytest.raises(InputError, match="textureless"):
         run_stage("sfm", {"frames": frames}, tmp_path / "sfm", rig={"size_px": 64})
+
+
+def test_watched_work_reports_its_progress_while_it_runs():
+    """The phase runs in a thread; the caller's track sees the count rise before the work ends, every
+    tick up to the total, and the work's exception."""
+    import time
+
+    from roomflow.sfm.colmap_rig import watched
+
+    done: list[int] = []
+    seen_while_running: list[bool] = []
+
+    def work():
+        for k in range(5):
+            time.sleep(0.12)
+            done.append(k)
+        return "result"
+
+    def track(items, total, desc):
+        for index, item in enumerate(items):
+            seen_while_running.append(len(done) < 5)
+            yield item
+        assert index + 1 == total == 5 and desc == "phase"
+
+    assert watched(work, lambda: len(done), 5, "phase", track, interval_s=0.1) == "result"
+    assert any(seen_while_running) and len(seen_while_running) == 5
+
+    def failing():
+        raise InputError("broken phase")
+
+    with pytest.raises(InputError, match="broken phase"):
+        watched(failing, lambda: 0, None, "phase", lambda items, **_: items)

@@ -9,6 +9,7 @@ pycolmap.panorama, so overlapping views do not duplicate features).
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -121,9 +122,64 @@ def rig_config(rig: RigParams):
     return pycolmap.RigConfig(cameras=cameras)
 
 
+def _count_rows(database: Path, table: str) -> int:
+    """Rows of a COLMAP database table, read-only (0 while COLMAP holds the file locked)."""
+    import sqlite3
+    from contextlib import closing
+
+    try:
+        with closing(sqlite3.connect(f"file:{database}?mode=ro", uri=True, timeout=0.2)) as connection:
+            return int(connection.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0])
+    except sqlite3.Error:
+        return 0
+
+
+def watched(work: Callable[[], object], count: Callable[[], int], total: int | None, desc: str, track,
+            interval_s: float = 1.0, fill: bool = True):
+    """Run ``work`` (a pycolmap call: it releases the GIL) in a thread while the caller's ``track``
+    (roomflow.core.progress.Progress.track: a bar on a terminal, progress events on the bus) advances
+    by what ``count`` finds every ``interval_s`` (pycolmap 4.2 has no extraction/matching callback: the
+    database's rows are the progress); ``fill``: the bar ends at ``total`` (else where the count got).
+    Returns work's result; re-raises its exception."""
+    import threading
+
+    outcome: dict = {}
+
+    def target() -> None:
+        try:
+            outcome["value"] = work()
+        except BaseException as error:  # noqa: BLE001 - handed to the caller's thread
+            outcome["error"] = error
+
+    thread = threading.Thread(target=target, name=f"colmap-{desc}", daemon=True)
+    thread.start()
+
+    def ticks():
+        seen = 0
+        while thread.is_alive():
+            thread.join(interval_s)
+            now = min(count(), total) if total else count()
+            for _ in range(max(0, now - seen)):
+                yield None
+            seen = max(seen, now)
+        if total and fill:
+            for _ in range(total - seen):
+                yield None
+
+    for _ in track(ticks(), total=total, desc=desc):
+        pass
+    thread.join()
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome.get("value")
+
+
 def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, params: ColmapParams,
-               report=lambda fraction, message: None) -> ColmapResult:
-    """Extract, match (sequential, rig-verified) and map the views in colmap_dir; the largest model."""
+               report=lambda fraction, message: None, track=lambda items, **_: items) -> ColmapResult:
+    """Extract, match (sequential, rig-verified) and map the views in colmap_dir; the largest model.
+
+    ``track`` (Progress.track) shows each phase's progress: views extracted, pairs matched, frames
+    registered by the mapper (its initial-pair and next-image callbacks)."""
     import pycolmap
 
     # COLMAP's own INFO/WARNING lines flood the terminal; keep them for --verbose (roomflow DEBUG)
@@ -136,11 +192,13 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
     extraction.sift.max_num_features = params.max_features
     extraction.max_image_size = max(rig.size_px, 1)
     report(0.05, "extracting features")
-    pycolmap.extract_features(
+    total = len(frame_indices) * len(rig.rotations())
+    watched(lambda: pycolmap.extract_features(
         database, colmap_dir / "images",
         reader_options=pycolmap.ImageReaderOptions(mask_path=colmap_dir / "masks", camera_model="SIMPLE_PINHOLE",
                                                    camera_params=f"{K[0, 0]},{K[0, 2]},{K[1, 2]}"),
-        camera_mode=pycolmap.CameraMode.PER_FOLDER, extraction_options=extraction)
+        camera_mode=pycolmap.CameraMode.PER_FOLDER, extraction_options=extraction),
+        lambda: _count_rows(database, "keypoints"), total, "features (views)", track)
     with pycolmap.Database.open(database) as db:
         counts = [db.num_keypoints_for_image(image.image_id) for image in db.read_all_images()]
         median_features = float(np.median(counts)) if counts else 0.0
@@ -157,20 +215,32 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
         pairs_file = colmap_dir / "pairs.txt"
         pairs = view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap)
         pairs_file.write_text("".join(f"{a} {b}\n" for a, b in pairs))
-        pycolmap.match_image_pairs(database, matching_options=matching,
-                                   pairing_options=pycolmap.ImportedPairingOptions(match_list_path=pairs_file))
+        watched(lambda: pycolmap.match_image_pairs(
+            database, matching_options=matching,
+            pairing_options=pycolmap.ImportedPairingOptions(match_list_path=pairs_file)),
+            lambda: _count_rows(database, "two_view_geometries"), len(pairs), "matching (view pairs)", track)
     else:
         pairing = pycolmap.SequentialPairingOptions(overlap=params.sequential_overlap,
                                                     quadratic_overlap=params.quadratic_overlap)
-        pycolmap.match_sequential(database, pairing_options=pairing, matching_options=matching)
+        watched(lambda: pycolmap.match_sequential(database, pairing_options=pairing, matching_options=matching),
+                lambda: _count_rows(database, "two_view_geometries"), None, "matching (view pairs)", track)
     report(0.5, "mapping")
     mapping = pycolmap.IncrementalPipelineOptions(
         num_threads=params.num_threads, random_seed=params.seed, ba_refine_sensor_from_rig=False,
         ba_refine_focal_length=False, ba_refine_principal_point=False, ba_refine_extra_params=False)
     sparse_dir = colmap_dir / "sparse"
     sparse_dir.mkdir(parents=True, exist_ok=True)
-    models = pycolmap.incremental_mapping(database, colmap_dir / "images", sparse_dir, mapping)
-    total = len(frame_indices) * len(rig.rotations())
+    registered = [0]  # frames: the rig mapper registers a whole frame per step, two at the initial pair
+
+    def registering(frames: int):
+        def callback() -> None:
+            registered[0] += frames
+        return callback
+
+    models = watched(lambda: pycolmap.incremental_mapping(database, colmap_dir / "images", sparse_dir, mapping,
+                                                          initial_image_pair_callback=registering(2),
+                                                          next_image_callback=registering(1)),
+                     lambda: registered[0], len(frame_indices), "mapping (frames registered)", track, fill=False)
     if not models:
         raise InputError(f"COLMAP registered no view of {total}",
                          hint="the frames may be too far apart or textureless: sample more frames (ingest every_n)")

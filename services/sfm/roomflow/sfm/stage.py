@@ -63,7 +63,7 @@ def sfm(ctx: StageContext, params: SfmParams) -> dict[str, Path]:
                       mean_reprojection_px=0.0)
     else:
         result = run_colmap([i for i, _ in frames], params.rig, colmap_dir, params.colmap,
-                            report=ctx.progress.report)
+                            report=ctx.progress.report, track=ctx.progress.track)
         registered = len(result.cameras.views)
         report.update(registered_views=registered, registered_share=registered / total,
                       mean_reprojection_px=result.mean_reprojection_px, median_features=result.median_features,
