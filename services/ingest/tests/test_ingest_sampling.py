@@ -57,6 +57,31 @@ def test_video_sampling_skips_blurred_frames_and_keeps_source_indices(tmp_path):
     assert len(list((out["frames"] / "frames").iterdir())) == 3  # no leftover candidates
 
 
+def test_frames_per_metre_of_walk_from_a_video_and_a_synthetic_capture(tmp_path):
+    """10 fps at 0.5 m/s is 5 cm per frame: 0.4 m per kept frame keeps every 8th; a synthetic capture's
+    times follow its walk's spacing, so asking for twice its spacing keeps every other frame."""
+    rng = np.random.default_rng(4)
+    video = tmp_path / "cap" / "walk.mp4"
+    video.parent.mkdir()
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 10.0, (256, 128))
+    for _ in range(40):
+        writer.write(textured_frame(rng))
+    writer.release()
+    out = run_ingest({"capture": video.parent}, tmp_path / "work", metres_per_frame=0.4, window=1)
+    assert [f["index"] for f in json.loads((out["frames"] / "frames.json").read_text())["frames"]] == [0, 8, 16, 24, 32]
+    from roomflow.core.contracts.scene import RoomShell
+    from roomflow.synth.generate import SynthParams, synthesize
+    from roomflow.synth.path import serpentine
+    from roomflow.synth.spec import preset_spec
+
+    synthesize(SynthParams(preset="tiny", frames=6, width=64, video=False), tmp_path / "tiny")
+    spec = preset_spec("tiny")
+    walk = np.linalg.norm(np.diff(serpentine(RoomShell(size=spec.size), spec.path), axis=0), axis=1).sum()
+    spacing = walk / 6  # m between the 6 frames
+    out = run_ingest({"capture": tmp_path / "tiny"}, tmp_path / "w2", metres_per_frame=2 * spacing, window=1)
+    assert [f["index"] for f in json.loads((out["frames"] / "frames.json").read_text())["frames"]] == [0, 2, 4]
+
+
 def test_target_count_on_an_image_folder(tmp_path):
     rng = np.random.default_rng(2)
     folder = tmp_path / "pano"

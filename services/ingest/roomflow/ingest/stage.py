@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import cv2
+import numpy as np
 from pydantic import Field
 
 from roomflow.core.errors import InputError
@@ -20,13 +21,28 @@ class IngestParams(StageParams):
         "keep one frame per every_n source frames; default 30 for a video (METHOD: 1 per 20-42), "
         "1 (every frame) for a capture or image folder"))
     target_frames: int | None = Field(default=None, ge=1, description="keep about this many frames (overrides every_n)")
+    metres_per_frame: float | None = Field(default=None, gt=0, description=(
+        "keep one frame per this many metres of walk (overrides every_n and target_frames): the step is "
+        "metres_per_frame / (walking_speed_m_s x frame interval); sources without frame times use every_n"))
+    walking_speed_m_s: float = Field(default=0.5, gt=0, description=(
+        "walking speed of the capture, m/s (synthetic captures are timed at 0.5 m/s along their walk)"))
     window: int = Field(default=7, ge=1, description="frames scored around each sample; the sharpest is kept")
     min_relative_sharpness: float = Field(default=0.3, ge=0, le=1, description=(
         "drop a kept frame whose sharpness is below this share of the median kept frame's (blurred)"))
     jpeg_quality: int = Field(default=95, ge=50, le=100)
 
 
-@stage("ingest", version="1", params=IngestParams,
+def frame_interval_s(times: list[float | None]) -> float | None:
+    """Median time between consecutive source frames, s (None without times)."""
+    known = [t for t in times if t is not None]
+    if len(known) < 2 or len(known) != len(times):
+        return None
+    gaps = np.diff(np.asarray(known, dtype=float))
+    gaps = gaps[gaps > 0]
+    return float(np.median(gaps)) if len(gaps) else None
+
+
+@stage("ingest", version="2", params=IngestParams,
        inputs={"capture": "capture folder, a folder with a 360 MP4, or a folder of equirect frames"},
        outputs={"frames": "folder: frames.json + frames/*.jpg (equirect)"})
 def ingest(ctx: StageContext, params: IngestParams) -> dict[str, Path]:
@@ -34,10 +50,15 @@ def ingest(ctx: StageContext, params: IngestParams) -> dict[str, Path]:
     source = open_source(ctx.inputs["capture"])
     if source.count == 0:
         raise InputError(f"{ctx.inputs['capture']}: the source holds no frames")
-    if params.target_frames:
+    interval = frame_interval_s(source.times)
+    if params.metres_per_frame and interval:
+        step = max(1, int(round(params.metres_per_frame / (params.walking_speed_m_s * interval))))
+    elif params.target_frames:
         step = max(1, source.count // params.target_frames)
     else:
         step = params.every_n or (30 if source.kind == "video" else 1)
+    if params.metres_per_frame and not interval:
+        ctx.log.warning("ingest: %s has no frame times; metres_per_frame ignored, keeping every %d", source.kind, step)
     windows = sample_windows(source.count, step, params.window)
     wanted = {position for window in windows for position in window}
     out = ctx.output_path("frames")
@@ -73,6 +94,8 @@ def ingest(ctx: StageContext, params: IngestParams) -> dict[str, Path]:
     manifest = FramesManifest(source=source.kind, width=width, height=height, source_frames=source.count,
                               frames=frames)
     (out / FRAMES_MANIFEST_NAME).write_text(manifest.model_dump_json(indent=1))
+    if interval:
+        ctx.figures["metres_per_frame"] = round(step * params.walking_speed_m_s * interval, 3)
     ctx.figures.update(kept=len(frames), source_frames=source.count, step=step,
                        dropped_blurred=len(scored_windows) - len(keep))
     ctx.log.info("ingest: kept %d of %d frames (step %d)", len(frames), source.count, step)

@@ -27,7 +27,17 @@ from roomflow.synth.spec import RoomSpec
 
 log = logging.getLogger(__name__)
 
-VIDEO_FPS = 2.0  # every video frame is a capture frame (ingest should keep all of them)
+#: the walk is timed at this speed: frame times and the video's frame rate follow from the frames'
+#: spacing (fps = speed / spacing), so ingest's metres_per_frame finds the spacing again
+WALKING_SPEED_M_S = 0.5
+
+
+def walk_fps(shell, path_spec, frames: int) -> float:
+    """Frame rate (1/s) of a capture whose ``frames`` are spread evenly along its walk at WALKING_SPEED_M_S."""
+    from roomflow.synth.path import serpentine
+
+    length = float(np.linalg.norm(np.diff(serpentine(shell, path_spec), axis=0), axis=1).sum())
+    return WALKING_SPEED_M_S * frames / max(length, 1e-6)
 
 
 def ffmpeg_binary() -> str:
@@ -70,6 +80,7 @@ def render_capture(room: SynthRoom, spec: RoomSpec, out_dir: Path, *, frames: in
     renderer = RoomRenderer(room, seed=seed)
     timings["setup_s"] = time.perf_counter() - started
     poses = camera_path(room.scene.shell, spec.path, frames, np.random.default_rng([seed, 5]), renderer.distance)
+    fps = walk_fps(room.scene.shell, spec.path, frames)
     staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     staging.chmod(0o755)
     try:
@@ -87,18 +98,18 @@ def render_capture(room: SynthRoom, spec: RoomSpec, out_dir: Path, *, frames: in
             np.save(staging / "truth" / "depth" / f"{name}.npy", rendering.depth)
             np.savez_compressed(staging / "truth" / "labels" / f"{name}.npz", instance=rendering.instance,
                                 category=rendering.category)
-            records.append(FrameRecord(index=index, image=f"frames/{name}.jpg", time_s=index / VIDEO_FPS,
+            records.append(FrameRecord(index=index, image=f"frames/{name}.jpg", time_s=index / fps,
                                        centre=tuple(float(c) for c in centre), world_from_pano=rotation.tolist(),
                                        depth=f"truth/depth/{name}.npy", labels=f"truth/labels/{name}.npz"))
         timings["render_s"] = render_s
         timings["per_frame_s"] = render_s / frames
         if video:
             tick = time.perf_counter()
-            write_video(staging / "frames", staging / "video.mp4", VIDEO_FPS)
+            write_video(staging / "frames", staging / "video.mp4", fps)
             timings["video_s"] = time.perf_counter() - tick
         (staging / "truth" / "scene.json").write_text(room.scene.model_dump_json(indent=1))
         manifest = CaptureManifest(kind="synthetic", preset=preset, seed=seed, width=width, height=width // 2,
-                                   fps=VIDEO_FPS, video="video.mp4" if video else None, frames=records,
+                                   fps=fps, video="video.mp4" if video else None, frames=records,
                                    categories=list(CATEGORIES), markers=room.markers, truth_scene="truth/scene.json",
                                    room_height_m=room.scene.shell.size[2])
         (staging / CAPTURE_MANIFEST_NAME).write_text(manifest.model_dump_json(indent=1))

@@ -2,8 +2,8 @@
 
 Output ``capture`` (a folder, TREE artifact): capture.json (CaptureManifest: per-frame truth
 centre and world_from_pano, markers with their true corners, categories), frames/frame_NNNN.jpg
-(equirect, 2:1), video.mp4 (every frame once, at CaptureManifest.fps = 2: ingest should keep all
-frames of a synthetic video), truth/scene.json (the true Scene with the paper's configurations),
+(equirect, 2:1), video.mp4 (every frame once, at CaptureManifest.fps: the walk timed at 0.5 m/s, so
+ingest's metres_per_frame with its default walking speed finds the frames' spacing), truth/scene.json (the true Scene with the paper's configurations),
 truth/depth/*.npy (float32 m along the ray), truth/labels/*.npz ('instance' int32, 'category' uint8).
 
 Conventions other stages rely on: supply diffusers are 0.60 x 0.60 m squares and exhausts
@@ -21,7 +21,7 @@ from roomflow.core.stages import StageContext, stage
 from roomflow.synth.generate import SynthParams, synthesize
 
 
-@stage("synth", version="1", params=SynthParams, inputs={},
+@stage("synth", version="2", params=SynthParams, inputs={},
        outputs={"capture": "capture folder (TREE): capture.json, frames/, video.mp4, truth/"})
 def synth(ctx: StageContext, params: SynthParams) -> dict[str, Path]:
     """Render a synthetic room capture (equirect frames, video, true scene, depth, labels)."""
