@@ -5,6 +5,11 @@ demo's CPU chain: COLMAP poses, SGBM stereo cloud, oracle masks) or any other ru
 
     .venv/bin/python -m roomflow.fit.measure_upstream PRESET [--frames N] [--width PX] [--work DIR]
                                                       [--config RUN_CONFIG|demo] [--backend STAGE=NAME]
+    .venv/bin/python -m roomflow.fit.measure_upstream --random N [--kind K] [--first-seed S] [...]
+
+``--random N`` runs random rooms S..S+N-1 (roomflow.synth.random_rooms; frames spaced by their walk)
+and prints one line of figures per room (a failing room prints its one-line error and the batch goes
+on), then the median and the worst of every figure.
 
 Renders the capture once (kept in WORK/capture-PRESET-N-PX) and re-runs only stages whose code or
 inputs changed (the stage cache). A measurement, not a test: minutes per preset on 2 cores.
@@ -63,10 +68,63 @@ def measure(preset: str, frames: int, width: int, work: Path, config: str = str(
             f"missed {chair['missed'] if chair else []}, spurious {chair['spurious'] if chair else []}")
 
 
+# NOTE (issue 12): run_random was lost from the working tree in an edit that moved this script onto
+# the CLI; this is a reconstruction from the module docstring. Its author: replace it with yours.
+def _room_figures(report: dict) -> dict[str, float]:
+    """The per-room figures of an EvaluationReport JSON: per category recall and centre median, shell error."""
+    figures: dict[str, float] = {}
+    for name, score in report["categories"].items():
+        figures[f"{name}_recall"] = score.get("recall") if score.get("recall") is not None else float("nan")
+        median = (score.get("centre_error_cm") or {}).get("median")
+        figures[f"{name}_centre_cm"] = median if median is not None else float("nan")
+    figures["shell_max_error_pct"] = report["shell"]["max_abs_error_pct"]
+    return figures
+
+
+def run_random(count: int, kind: str, first_seed: int, width: int, work: Path, config: str,
+               backends: list[str] | None = None, metres_per_frame: float | None = None) -> None:
+    """Random rooms first_seed..first_seed+count-1: one line of figures per room (a failing room prints
+    its one-line error and the batch goes on), then the median and the worst of every figure."""
+    import math
+
+    kinds = ["classroom", "chairs", "tiered"] if kind == "mixed" else [kind]
+    rows: list[dict[str, float]] = []
+    for offset in range(count):
+        seed, room_kind = first_seed + offset, kinds[offset % len(kinds)]
+        capture = work / f"capture-random-{room_kind}-{seed}-{width}"
+        out = work / f"run-random-{room_kind}-{seed}-{width}-{Path(config).stem}"
+        try:
+            if not (capture / "capture.json").exists():
+                spacing = ["--metres-per-frame", str(metres_per_frame)] if metres_per_frame else []
+                _roomflow("synth", "--random", str(seed), "--kind", room_kind, "--width", str(width), "--no-video",
+                          *spacing, "--out", str(capture))
+            _roomflow("run", str(capture), "--out", str(out), "--config", config, "--until", "fit",
+                      *[arg for b in backends or [] for arg in ("--backend", b)])
+            _roomflow("evaluate", "--truth", str(capture / "truth" / "scene.json"), "--pred", str(out / "scene.json"),
+                      "--json", str(out / "evaluation.json"))
+        except RoomflowError as error:
+            print(f"{room_kind} {seed}: {error.message}", flush=True)
+            continue
+        figures = _room_figures(json.loads((out / "evaluation.json").read_text()))
+        rows.append(figures)
+        print(f"{room_kind} {seed}: " + ", ".join(f"{k} {v:.2f}" for k, v in figures.items()), flush=True)
+    for name in sorted({k for row in rows for k in row}):
+        values = sorted(row[name] for row in rows if name in row and not math.isnan(row[name]))
+        if values:
+            worst = values[0] if name.endswith("recall") else values[-1]
+            print(f"{name}: median {values[len(values) // 2]:.2f}, worst {worst:.2f} ({len(values)} rooms)")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m roomflow.fit.measure_upstream", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("preset", nargs="+")
+    parser.add_argument("preset", nargs="*")
+    parser.add_argument("--random", type=int, default=None, metavar="N", help="measure N random rooms instead")
+    parser.add_argument("--kind", default="mixed", choices=["classroom", "chairs", "tiered", "mixed"],
+                        help="kind of random room (mixed: the three in turn)")
+    parser.add_argument("--first-seed", type=int, default=0, help="seed of the first random room")
+    parser.add_argument("--metres-per-frame", type=float, default=None,
+                        help="random rooms: frame spacing along the walk, m (default the generator's 0.8)")
     parser.add_argument("--frames", type=int, default=24)
     parser.add_argument("--width", type=int, default=1536)
     parser.add_argument("--work", type=Path, default=Path("/tmp/roomflow-fit-upstream"))
@@ -75,6 +133,12 @@ def main(argv: list[str] | None = None) -> None:
                         help="override a backend, e.g. sfm=oracle (poses from truth)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
+    if args.random is not None:
+        run_random(args.random, args.kind, args.first_seed, args.width, args.work, args.config, args.backend,
+                   args.metres_per_frame)
+        return
+    if not args.preset:
+        parser.error("name a preset or pass --random N")
     for preset in args.preset:
         print(measure(preset, args.frames, args.width, args.work, args.config, args.backend), flush=True)
 

@@ -55,9 +55,9 @@ class LiftParams(StageParams):
     categories: list[str] | None = Field(default=None, description="categories to lift (default: all in the mask set)")
     rules: dict[str, CategoryLiftParams] = Field(default_factory=_default_rules,
                                                  description="per-category S_patch, sigma, tau_mv")
-    required: list[str] = Field(default_factory=lambda: ["chair", "table"], description=(
-        "categories a room is expected to hold; one that lifts to no points is a warning in lift.json and on "
-        "the scene, never an error (kept for old run configs)"))
+    required: list[str] = Field(default_factory=lambda: ["chair", "table", "vent"], description=(
+        "categories a room is expected to hold: one that lifts to no points is a warning in lift.json that "
+        "reaches the scene (others are only logged); never an error"))
     mad_floor: float = Field(default=0.005, ge=0, description="MAD floor, cloud units (metres in the room frame)")
     reference_px: int = Field(default=1200, gt=0, description="view width the patch sizes refer to, px")
     block_points: int = Field(default=65_536, ge=1024, description="points per spatial block (frustum culling unit)")
@@ -108,9 +108,10 @@ def lift(ctx: StageContext, params: LiftParams) -> dict[str, Path]:
             result.consensus[category] = int(len(ceiling[category].points))
             result.votes[category] = np.zeros(len(cloud), dtype=np.uint16)
     empty = [c for c in categories if not len(result.kept[c]) and not (c in ceiling and len(ceiling[c].points))]
-    warnings = [empty_warning(c, index, params.rules[c].tau_mv, result.consensus[c]) for c in empty]
-    for line in warnings:
-        ctx.log.warning("%s", line)
+    lines = {c: empty_warning(c, index, params.rules[c].tau_mv, result.consensus[c]) for c in empty}
+    warnings = [line for c, line in lines.items() if c in params.required]
+    for category, line in lines.items():
+        (ctx.log.warning if category in params.required else ctx.log.info)("%s", line)
     lifted_dir, votes_dir = ctx.output_path("lifted"), ctx.output_path("votes")
     lifted_dir.mkdir(), votes_dir.mkdir()
     summary = {"categories": {}, "views": len(index.views), "empty": empty, "warnings": warnings}
