@@ -160,3 +160,35 @@ def test_stereo_pair_on_truth_cameras_measures_depth_and_rejects_wrong_poses(tmp
 def _frames(tmp_path: Path, manifest: CaptureManifest) -> Path:
     out = run_stage("ingest", {"capture": tmp_path / "cap"}, tmp_path / "ingest")
     return out["frames"]
+
+
+def test_views_recut_larger_match_sfm_views_cut_at_that_size(tmp_path):
+    """SfM poses small views; nerf view_size_px re-cuts them larger from the frames: the same cameras and
+    pixels as sfm cutting at that size directly (intrinsics scaled, poses kept), and the stage uses them."""
+    from roomflow.nerf.recut import recut_views
+    from roomflow.nerf.stage import load_cameras
+
+    manifest = box_capture(tmp_path / "cap", width=1024)
+    frames = _frames(tmp_path, manifest)
+    small = run_stage("sfm", {"frames": frames, "capture": tmp_path / "cap"}, tmp_path / "s1", backend="oracle",
+                      rig={"size_px": 96})
+    large = run_stage("sfm", {"frames": frames, "capture": tmp_path / "cap"}, tmp_path / "s2", backend="oracle",
+                      rig={"size_px": 288})
+    recut = recut_views(load_cameras(small["cameras"]), frames, 288, tmp_path / "recut")
+    expected = {v.name: v for v in load_cameras(large["cameras"]).views}
+    assert len(recut.views) == len(expected) == 3 * 8
+    for view in recut.views:
+        truth = expected[view.name]
+        assert (view.width, view.height) == (288, 288) and np.allclose(view.K, truth.K)
+        assert np.allclose(view.R, truth.R) and np.allclose(view.t, truth.t)
+    for name in list(expected)[:4]:
+        ours = cv2.imread(str(tmp_path / "recut" / expected[name].image)).astype(float)
+        theirs = cv2.imread(str(large["views"] / expected[name].image)).astype(float)
+        assert np.abs(ours - theirs).mean() < 2.0
+    inputs = {"cameras": small["cameras"], "views": small["views"], "sparse": small["sparse"]}
+    with pytest.raises(InputError, match="needs input `frames`"):
+        run_stage("nerf", inputs, tmp_path / "n0", view_size_px=288)
+    dense = run_stage("nerf", {**inputs, "frames": frames}, tmp_path / "n1", view_size_px=288,
+                      stereo={"min_checks": 3})
+    report = json.loads(dense["report"].read_text())
+    assert report["view_size_px"] == 288 and report["stereo"]["accepted"] >= 1

@@ -27,6 +27,9 @@ class NerfParams(StageParams):
     stereo: StereoParams = Field(default_factory=StereoParams)
     nerfstudio: NerfstudioParams = Field(default_factory=NerfstudioParams)
     oracle: OracleParams = Field(default_factory=OracleParams)
+    view_size_px: int | None = Field(default=None, ge=32, le=4096, description=(
+        "stereo: re-cut the views at this size from the equirect frames (input frames) with the SfM poses "
+        "and scaled intrinsics, so SfM runs on small views and the dense step on large ones; None: sfm's views"))
     export_ply: bool = Field(default=False, description="also write cloud.ply (for people)")
     quality_points: int = Field(default=200_000, ge=1000, description="points sampled for the truth distance")
 
@@ -38,10 +41,11 @@ def load_cameras(path: Path) -> CameraSet:
         raise InputError(f"{path}: not a camera set: {error}", hint="give the `cameras` output of sfm") from None
 
 
-@stage("nerf", version="1", params=NerfParams,
+@stage("nerf", version="2", params=NerfParams,
        inputs={"cameras": "CameraSet JSON (room frame)", "views": "folder of the view JPEGs",
-               "sparse": "sparse SfM points (cloud .npy)", "capture": "synthetic capture (oracle, truth report)"},
-       optional_inputs=("views", "sparse", "capture"), resources="cpu",
+               "sparse": "sparse SfM points (cloud .npy)", "capture": "synthetic capture (oracle, truth report)",
+               "frames": "ingest frames folder (equirect; needed by view_size_px)"},
+       optional_inputs=("views", "sparse", "capture", "frames"), resources="cpu",
        outputs={"cloud": "dense cloud, roomflow .npy, room frame, m", "report": "JSON quality report",
                 "ply": "binary PLY of the cloud (only with export_ply)"})
 def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
@@ -62,7 +66,12 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
                 raise InputError(f"nerf backend {params.backend!r} needs input `{name}` (from sfm)")
         sparse = xyz_of(open_cloud(ctx.inputs["sparse"])).astype(np.float64)
         if params.backend == "stereo":
-            chunks, pair_report = dense_stereo(cameras, Path(ctx.inputs["views"]), sparse, params.stereo,
+            views_dir = Path(ctx.inputs["views"])
+            dense_cameras = cameras
+            if params.view_size_px is not None:
+                dense_cameras, views_dir = _recut(ctx, cameras, params.view_size_px)
+                report["view_size_px"] = params.view_size_px
+            chunks, pair_report = dense_stereo(dense_cameras, views_dir, sparse, params.stereo,
                                                track=ctx.progress.track)
             report["stereo"] = pair_report
             if pair_report["accepted"] == 0:
@@ -95,6 +104,17 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
     outputs["report"] = report_path
     ctx.figures.update(points=count, **{f"truth_{k}": v for k, v in report.get("truth", {}).get("fitted", {}).items()})
     return outputs
+
+
+def _recut(ctx: StageContext, cameras: CameraSet, size_px: int) -> tuple[CameraSet, Path]:
+    """The views re-cut at ``size_px`` from input ``frames`` (roomflow.nerf.recut) and their folder."""
+    from roomflow.nerf.recut import recut_views
+
+    if "frames" not in ctx.inputs:
+        raise InputError(f"nerf view_size_px={size_px} needs input `frames` (the ingest frames)",
+                         hint="pass --in frames=<ingest frames folder>, or leave view_size_px unset")
+    views_dir = ctx.work_dir / "dense_views"
+    return recut_views(cameras, Path(ctx.inputs["frames"]), size_px, views_dir, track=ctx.progress.track), views_dir
 
 
 def truth_report(cloud: np.ndarray, cameras: CameraSet, capture, capture_dir: Path, sample: int) -> dict:

@@ -20,7 +20,9 @@ def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
         Step(id="ingest", stage="ingest", inputs={"capture": "@capture"}, params=p("ingest")),
         Step(id="sfm", stage="sfm", inputs={"frames": "ingest.frames", "capture": "@capture"}, params=p("sfm")),
         Step(id="nerf", stage="nerf", inputs={"cameras": "sfm.cameras", "views": "sfm.views", "sparse": "sfm.sparse",
-                                              "capture": "@capture"}, params=p("nerf")),
+                                              "capture": "@capture",  # dense views re-cut from the frames:
+                                              **({"frames": "ingest.frames"} if p("nerf").get("view_size_px") else {})},
+             params=p("nerf")),
         Step(id="segment", stage="segment", inputs={"cameras": "sfm.cameras", "views": "sfm.views",
                                                     "capture": "@capture"}, params=p("segment")),
         Step(id="lift", stage="lift", inputs={"cloud": "nerf.cloud", "cameras": "sfm.cameras",
