@@ -198,7 +198,7 @@ def _uniform(value: float | Sequence[float]) -> str:
 
 _DIMENSIONS = {"U": "[0 1 -1 0 0 0 0]", "p": "[0 2 -2 0 0 0 0]", "k": "[0 2 -2 0 0 0 0]",
                "epsilon": "[0 2 -3 0 0 0 0]", "omega": "[0 0 -1 0 0 0 0]", "nut": "[0 2 -1 0 0 0 0]",
-               "C": "[0 0 0 0 0 0 0]"}
+               "C": "[0 0 0 0 0 0 0]", "age": "[0 0 1 0 0 0 0]"}
 
 
 def boundary_fields(groups: PatchGroups, model: str = "kEpsilon", initial_k: float = 0.015,
@@ -461,6 +461,45 @@ def write_scalar_case(scalar_dir: Path, steady_dir: Path, steady_time: str, grou
     write_foam_file(scalar_dir / "constant/transportProperties", transport_properties(nu))
     if ranks > 1:
         write_foam_file(scalar_dir / "system/decomposeParDict", decompose_par_dict(ranks))
+
+
+def age_transport_function(schmidt_turbulent: float = 0.7) -> dict[str, Any]:
+    """scalarTransport of the local mean age of air ``age`` (s): the C equation's convection and
+    diffusivity (alphaD nu + alphaDt nut, METHOD.md 15) with a unit volumetric source
+    (scalarSemiImplicitSource, 1 s/s everywhere; v1912 has no ``age`` function object), solved
+    with C's schemes and solver."""
+    entry = scalar_transport_function("age", schmidt_turbulent)
+    entry["schemesField"] = "C"
+    entry["fvOptions"] = {"ageSource": {"type": "scalarSemiImplicitSource", "selectionMode": "all",
+                                        "volumeMode": "specific", "injectionRateSuSp": {"age": (1, 0)}}}
+    return entry
+
+
+def write_age_case(age_dir: Path, scalar_dir: Path, groups: PatchGroups, model: str,
+                   functions: Mapping[str, Any] | None = None, schmidt_turbulent: float = 0.7,
+                   sweeps: int = 3, ranks: int = 1) -> None:
+    """A steady age-of-air case in ``age_dir`` on the frozen flow of the scalar case ``scalar_dir``
+    (its mesh, 0/ fields and fvSolution): steadyState ddt, age = 0 at the supplies and zeroGradient
+    elsewhere. The equation is linear on a frozen flow, so each of the ``sweeps`` time steps is a
+    full linear solve (relTol 0); later ones only pick up boundary-value updates."""
+    age_dir, scalar_dir = Path(age_dir), Path(scalar_dir)
+    if age_dir.exists():
+        shutil.rmtree(age_dir)
+    for name in ("constant", "0"):
+        shutil.copytree(scalar_dir / name, age_dir / name, copy_function=shutil.copyfile)
+    (age_dir / "0/C").unlink(missing_ok=True)
+    boundary: dict[str, Any] = {'".*"': {"type": "zeroGradient"}}
+    boundary.update({inlet.name: {"type": "fixedValue", "value": "uniform 0"} for inlet in groups.inlets})
+    boundary.update({empty: {"type": "empty"} for empty in groups.empty})
+    write_fields(age_dir / "0", {"age": ("volScalarField", _uniform(0), boundary)})
+    all_functions = {"age": age_transport_function(schmidt_turbulent), **dict(functions or {})}
+    write_foam_file(age_dir / "system/controlDict", control_dict("pimpleFoam", sweeps, 1, sweeps, all_functions))
+    schemes = scalar_fv_schemes(model)
+    schemes["ddtSchemes"] = {"default": "steadyState"}
+    write_foam_file(age_dir / "system/fvSchemes", schemes)
+    write_foam_file(age_dir / "system/fvSolution", scalar_fv_solution())
+    if ranks > 1:
+        write_foam_file(age_dir / "system/decomposeParDict", decompose_par_dict(ranks))
 
 
 def set_patch_entry(field_text: str, patch: str, entry: Mapping[str, Any]) -> str:

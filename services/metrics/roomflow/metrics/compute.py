@@ -9,7 +9,7 @@ import numpy as np
 
 from roomflow.core.errors import InputError
 from roomflow.metrics.clearance import decay_metrics
-from roomflow.core.contracts.metrics import (AREA_WARNING, FLOW_TOLERANCE, ConfigurationMetrics, MassBalance,
+from roomflow.core.contracts.metrics import (AGE_TOLERANCE, AREA_WARNING, FLOW_TOLERANCE, ConfigurationMetrics, MassBalance,
                                              MonitorMetrics, VentFlow, WhatIfRow)
 from roomflow.metrics.results_folder import SolveResults
 
@@ -97,8 +97,14 @@ def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0
             warnings.append(f"monitor {monitor_id}: C(0) = {c0:.6g}, normalised by it (expected 1)")
         figures = decay_metrics(times, concentration / c0, tau_n, tail_fraction)
         position = info.monitors.get(monitor_id)
+        age = ((info.age_field or {}).get("monitors_s") or {}).get(monitor_id)
+        age_difference = age / figures.mean_age_s - 1 if age is not None and figures.mean_age_s else None
+        if age_difference is not None and abs(age_difference) > AGE_TOLERANCE:
+            warnings.append(f"monitor {monitor_id}: age field {age:.3g} s and decay-curve mean age "
+                            f"{figures.mean_age_s:.3g} s differ by {100 * age_difference:+.1f}% (a longer window helps)")
         monitors.append(MonitorMetrics(monitor_id=monitor_id, position=position,
-                                       label=(labels or {}).get(monitor_id, ""), **figures.model_dump()))
+                                       label=(labels or {}).get(monitor_id, ""), age_field_s=age,
+                                       age_field_difference=age_difference, **figures.model_dump()))
 
     mean_times, mean_c = with_initial_sample(results.volume_average.column("time_s"),
                                              results.volume_average.column("C_mean"))
@@ -138,7 +144,8 @@ def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0
         air_change_efficiency=efficiency, contaminant_removal_effectiveness=removal,
         contaminant_removal_effectiveness_end=removal_end, well_mixed_t50_s=math.log(2) * tau_n,
         mass_balance=balance, design_supply_flow_m3s=sum(designs) if designs else None, vents=vents,
-        flow_ok=flow_ok, convergence=info.convergence, warnings=warnings)
+        flow_ok=flow_ok, convergence=info.convergence,
+        room_age_field_s=(info.age_field or {}).get("volume_average_s"), warnings=warnings)
 
 
 def what_if_table(runs: dict[str, ConfigurationMetrics], baseline: str | None) -> list[WhatIfRow]:

@@ -61,21 +61,26 @@ def _masked_triangulation(a: np.ndarray, b: np.ndarray, stretch: float = 3.0):
     return triangulation
 
 
-def plot_velocity_slice(table: Table, title: str, path: Path) -> Path:
-    """|U| (m/s) on a planar slice; the plane's normal is the coordinate with the least spread."""
+def plot_velocity_slice(table: Table, title: str, path: Path, field: str = "speed") -> Path:
+    """|U| (m/s), or with ``field="age_s"`` the local mean age of air (s), on a planar slice; the
+    plane's normal is the coordinate with the least spread."""
     plt = _pyplot()
     xyz = np.stack([table.column(a) for a in ("x", "y", "z")], axis=1)
-    speed = np.linalg.norm(np.stack([table.column(a) for a in ("Ux", "Uy", "Uz")], axis=1), axis=1)
+    if field == "speed":
+        speed = np.linalg.norm(np.stack([table.column(a) for a in ("Ux", "Uy", "Uz")], axis=1), axis=1)
+        label, cmap = "|U| (m/s)", "viridis"
+    else:
+        speed, label, cmap = table.column(field), "local mean age of air (s)", "magma_r"
     normal = int(np.argmin(np.ptp(xyz, axis=0)))
     first, second = [axis for axis in range(3) if axis != normal]
     names = "xyz"
     fig, ax = plt.subplots(figsize=(6.5, 4.8), dpi=110)
     try:
         artist = ax.tricontourf(_masked_triangulation(xyz[:, first], xyz[:, second]), speed, levels=20,
-                                cmap="viridis")
+                                cmap=cmap)
     except (ValueError, RuntimeError):  # too few or collinear points for a triangulation
-        artist = ax.scatter(xyz[:, first], xyz[:, second], c=speed, s=6, cmap="viridis")
-    fig.colorbar(artist, ax=ax, label="|U| (m/s)")
+        artist = ax.scatter(xyz[:, first], xyz[:, second], c=speed, s=6, cmap=cmap)
+    fig.colorbar(artist, ax=ax, label=label)
     ax.set(xlabel=f"{names[first]} (m)", ylabel=f"{names[second]} (m)", aspect="equal",
            title=f"{title} ({names[normal]} = {np.median(xyz[:, normal]):.2f} m)")
     fig.tight_layout()
@@ -91,4 +96,7 @@ def plot_run(results: SolveResults, figures: ConfigurationMetrics, folder: Path)
     made = [plot_decay_curves(results, figures, folder / f"decay_{name}.png")]
     for plane, table in results.slices.items():
         made.append(plot_velocity_slice(table, f"{name}: {plane} mid-plane |U|", folder / f"slice_{plane}_{name}.png"))
+        if "age_s" in table.columns:
+            made.append(plot_velocity_slice(table, f"{name}: {plane} mean age of air", folder / f"age_{plane}_{name}.png",
+                                            field="age_s"))
     return made

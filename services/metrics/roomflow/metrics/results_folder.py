@@ -36,6 +36,7 @@ class CaseInfo(BaseModel):
     supply_patches: list[str] = Field(default_factory=list)
     vents: list[dict] = Field(default_factory=list, description="per vent: design/imposed flow, nominal/meshed area")
     convergence: ConvergenceRecord | None = None
+    age_field: dict | None = Field(default=None, description="steady age field: monitors_s, volume_average_s")
     scalar_steps: str = Field(default="fixed", description="fixed | adaptive (one probe sample per solver step either way)")
     scalar_time_scheme: str = Field(default="Euler", description="Euler (fixed step) | backward (adaptive step)")
 

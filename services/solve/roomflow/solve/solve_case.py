@@ -28,7 +28,7 @@ from roomflow.solve.convergence import ConvergenceCriteria, ConvergenceMonitor
 from roomflow.solve.fields import function_object_header, function_object_table, read_internal_field
 from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams, TurbulenceModel, patch_flux_function,
                                  probes_function, run_foam_app, turbulence_fields, volume_average_function,
-                                 write_scalar_case, write_steady_case)
+                                 write_age_case, write_scalar_case, write_steady_case)
 
 log = logging.getLogger("roomflow.solve.solve_case")
 
@@ -60,6 +60,8 @@ class SolveParams(StageParams):
                                    "see roomflow.core.foam.write_scalar_case)")
     ranks: int = Field(default=1, ge=1, le=1024, description="MPI ranks (1 = serial)")
     slice_height_m: float = Field(default=1.1, description="z of the horizontal velocity slice, m")
+    age_field: bool = Field(default=True, description="solve the steady local mean age of air (a scalar with a unit "
+                                                      "volumetric source) on the frozen flow")
 
 
 def copy_writable(source: Path, destination: Path) -> None:
@@ -120,8 +122,32 @@ def vent_records(case_dir: Path, info: CaseInfo) -> list[dict]:
              "meshed_area_m2": _meshed_area(case_dir, p.id), "mesh_faces": p.mesh_faces} for p in info.patches]
 
 
-def _slices(case_dir: Path, time_name: str, info: CaseInfo, height: float, logs: Path) -> dict[str, np.ndarray]:
-    """Cell centres within half a (local) cell of z = height and of x = Lx/2, with U: rows x y z Ux Uy Uz."""
+def _age_field(age_dir: Path, scalar: Path, groups: PatchGroups, monitors, params: SolveParams, logs: Path,
+               progress: Progress | None) -> tuple[dict, FoamLog]:
+    """The steady local mean age of air (s) on the frozen flow: at the monitors, its volume
+    average, and per cell (``cells``, in the mesh's cell order) for the slices."""
+    functions = {"volume_average_age": volume_average_function("age")}
+    if monitors:
+        functions["probes_age"] = probes_function([pos for _, pos in monitors], ("age",))
+    write_age_case(age_dir, scalar, groups, params.turbulence_model, functions, params.schmidt_turbulent,
+                   ranks=params.ranks)
+    age_log = _run("pimpleFoam", age_dir, logs, params.ranks, None, tag=".age")
+    if progress is not None:
+        progress.report(0.97, "steady age of air solved")
+    if params.ranks > 1:
+        run_foam_app("reconstructPar", age_dir, ["-latestTime"], log_path=logs / "log.reconstructPar.age")
+    latest = _latest_time(age_dir)
+    probes = function_object_table(age_dir, "probes_age", "age")[-1, 1:] if monitors else []
+    average = function_object_table(age_dir, "volume_average_age", "volFieldValue.dat")[-1, 1]
+    cells = read_internal_field(age_dir / latest / "age", 1)
+    return {"monitors_s": {name: float(v) for (name, _), v in zip(monitors, probes)},
+            "volume_average_s": float(average), "cells": cells}, age_log
+
+
+def _slices(case_dir: Path, time_name: str, info: CaseInfo, height: float, logs: Path,
+            age: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Cell centres within half a (local) cell of z = height and of x = Lx/2, with U (and the age
+    of air, s, when given per cell): rows x y z Ux Uy Uz [age_s]."""
     run_foam_app("postProcess", case_dir, ["-func", "writeCellCentres", "-time", time_name],
                  log_path=logs / "log.writeCellCentres")
     run_foam_app("postProcess", case_dir, ["-func", "writeCellVolumes", "-time", time_name],
@@ -131,7 +157,7 @@ def _slices(case_dir: Path, time_name: str, info: CaseInfo, height: float, logs:
     volumes = read_internal_field(folder / "V", len(centres))
     velocity = read_internal_field(folder / "U", len(centres))
     half = 0.5 * np.cbrt(volumes)
-    rows = np.hstack([centres, velocity])
+    rows = np.hstack([centres, velocity] + ([age.reshape(-1, 1)] if age is not None and len(age) == len(centres) else []))
     horizontal = rows[np.abs(centres[:, 2] - height) <= half]
     vertical = rows[np.abs(centres[:, 0] - info.room_size[0] / 2) <= half]
     for name in ("C", "Cx", "Cy", "Cz", "V"):
@@ -221,14 +247,19 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
                       inlet_turbulent_diffusion=params.inlet_turbulent_diffusion, max_delta_t=max_dt,
                       time_scheme="backward" if adaptive else "Euler")
     walls["case_write"] += time.perf_counter() - started
-    scalar_log = _run("pimpleFoam", scalar, logs, params.ranks, progress, end_time, (0.6, 0.97), tag=".scalar")
+    scalar_log = _run("pimpleFoam", scalar, logs, params.ranks, progress, end_time, (0.6, 0.95), tag=".scalar")
+    age, age_log = _age_field(work_dir / "age", scalar, groups, monitors, params, logs, progress) \
+        if params.age_field else (None, None)
 
     started = time.perf_counter()
     _write_results(results_dir, info, monitors, outlet_flow, scalar, simple_log, params.turbulence_model)
-    for name, rows in _slices(steady, steady_time, info, params.slice_height_m, logs).items():
-        _write_csv(results_dir / name, ["x", "y", "z", "Ux", "Uy", "Uz"], rows.tolist())
+    columns = ["x", "y", "z", "Ux", "Uy", "Uz"] + (["age_s"] if age is not None else [])
+    for name, rows in _slices(steady, steady_time, info, params.slice_height_m, logs,
+                              age["cells"] if age is not None else None).items():
+        _write_csv(results_dir / name, columns, rows.tolist())
     results_seconds = time.perf_counter() - started
     walls.update(simple=simple_log.wall_seconds, scalar=scalar_log.wall_seconds,
+                 age=age_log.wall_seconds if age_log is not None else 0.0,
                  log_parse=simple_log.parse_seconds + scalar_log.parse_seconds, results=results_seconds)
     case_info = {
         "configuration": info.configuration, "volume_m3": info.volume_m3, "supply_flow_m3s": supply_flow,
@@ -236,6 +267,7 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
         "turbulence_model": params.turbulence_model, "simple_iterations": convergence.iterations,
         "simple_iteration_cap": params.iterations, "convergence": convergence.model_dump(),
         "supply_bc": params.supply_bc, "vents": vent_records(steady, info),
+        "age_field": {k: v for k, v in age.items() if k != "cells"} if age is not None else None,
         "final_residuals": simple_log.final_residuals, "scalar_dt_s": None if adaptive else dt, "scalar_end_time_s": end_time,
         "scalar_first_dt_s": dt, "scalar_max_dt_s": max_dt if adaptive else dt,
         "scalar_steps": "adaptive" if adaptive else "fixed", "scalar_time_scheme": "backward" if adaptive else "Euler", "scalar_step_count": len(scalar_log.times),

@@ -70,6 +70,12 @@ class MonitorMetrics(DecayMetrics):
     monitor_id: str
     position: tuple[float, float, float] | None = Field(default=None, description="room frame, m")
     label: str = ""
+    age_field_s: float | None = Field(default=None, description="steady local mean age of air from the age field, s")
+    age_field_difference: float | None = Field(
+        default=None, description="age field / decay-curve mean age - 1 (the two are the same quantity)")
+
+
+AGE_TOLERANCE = 0.05
 
 
 class MassBalance(BaseModel):
@@ -106,6 +112,7 @@ class ConfigurationMetrics(BaseModel):
     flow_ok: bool | None = Field(default=None, description="every supply within 1 % of its design flow and the exhausts "
                                                            "carrying the supply within 1 %")
     convergence: ConvergenceRecord | None = None
+    room_age_field_s: float | None = Field(default=None, description="volume average of the age field, s (= <tau>)")
     physics: str = Field(default="isothermal", description="isothermal | thermal (buoyant Boussinesq)")
     gci_t50: float | None = Field(default=None, description="Roache GCI (fine grid) of the room-average t50 for the "
                                                             "mesh preset used; None: none computed")
