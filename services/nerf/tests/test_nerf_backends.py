@@ -192,3 +192,33 @@ def test_views_recut_larger_match_sfm_views_cut_at_that_size(tmp_path):
                       stereo={"min_checks": 3})
     report = json.loads(dense["report"].read_text())
     assert report["view_size_px"] == 288 and report["stereo"]["accepted"] >= 1
+
+
+def test_multiview_keeps_a_pixel_only_where_three_views_agree():
+    from roomflow.nerf.multiview import consistent_depth
+
+    a = np.array([[2.00, 2.00, 2.00, 0.0]], np.float32)
+    b = np.array([[2.01, 2.50, 0.00, 0.0]], np.float32)
+    c = np.array([[1.995, 3.00, 0.00, 3.0]], np.float32)
+    depth, confidence = consistent_depth([a, b, c], tolerance=0.01, min_agreeing=2)
+    # pixel 0: three pair depths within 1 % (kept, their mean); 1: all disagree; 2 and 3: one pair only
+    assert depth[0, 0] == pytest.approx((2.0 + 2.01 + 1.995) / 3) and confidence[0, 0] == 1.0
+    assert (depth[0, 1:] == 0).all() and confidence[0, 1] == pytest.approx(1 / 3)
+
+
+def test_multiview_sees_more_of_the_room_than_pairs_along_the_walk(tmp_path):
+    """Oracle poses of a textured box: every view against its neighbours (not only the next frames')
+    gives more points than the stereo backend at the same accuracy."""
+    manifest = box_capture(tmp_path / "cap", width=768, frames=4)
+    sfm = run_stage("sfm", {"frames": _frames(tmp_path, manifest), "capture": tmp_path / "cap"}, tmp_path / "s",
+                    backend="oracle", rig={"size_px": 192})
+    inputs = {"cameras": sfm["cameras"], "views": sfm["views"], "sparse": sfm["sparse"], "capture": tmp_path / "cap"}
+    reports = {}
+    for backend in ("stereo", "multiview"):
+        out = run_stage("nerf", inputs, tmp_path / backend, backend=backend, stereo={"min_checks": 3})
+        reports[backend] = json.loads(out["report"].read_text())
+    stereo, multiview = reports["stereo"], reports["multiview"]
+    assert multiview["multiview"]["references"] >= 4 and multiview["multiview"]["mean_confidence"] > 0.6
+    assert multiview["points"] > 1.5 * stereo["points"]
+    assert multiview["truth"]["raw"]["within_5cm"] >= stereo["truth"]["raw"]["within_5cm"] - 0.01
+    assert multiview["truth"]["raw"]["within_2cm"] >= stereo["truth"]["raw"]["within_2cm"] - 0.03

@@ -16,19 +16,23 @@ from roomflow.core.errors import InputError
 from roomflow.core.formats.cloud import CloudWriter, make_cloud, open_cloud, write_ply, xyz_of
 from roomflow.nerf.nerfstudio_backend import NerfstudioParams, crop_box, run_nerfstudio
 from roomflow.nerf.oracle_cloud import OracleParams, oracle_chunks
+from roomflow.nerf.multiview import MultiviewParams, dense_multiview
 from roomflow.nerf.stereo import StereoParams, dense_stereo
 from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
 
 
 class NerfParams(StageParams):
-    backend: Literal["stereo", "nerfstudio", "oracle"] = Field(default="stereo", description=(
-        "stereo: SGBM + TSDF on CPU; nerfstudio: nerfacto on a GPU; oracle: truth depth of a synthetic capture"))
-    stereo: StereoParams = Field(default_factory=StereoParams)
+    backend: Literal["stereo", "multiview", "nerfstudio", "oracle"] = Field(default="stereo", description=(
+        "stereo: SGBM pairs along the walk + voxel votes on CPU (fast); multiview: every view against up to 4 "
+        "neighbours, kept where >= 3 views agree (CPU, ~3x stereo's time); nerfstudio: nerfacto on a GPU; "
+        "oracle: truth depth of a synthetic capture"))
+    stereo: StereoParams = Field(default_factory=StereoParams, description="SGBM and pair checks (stereo, multiview)")
+    multiview: MultiviewParams = Field(default_factory=MultiviewParams)
     nerfstudio: NerfstudioParams = Field(default_factory=NerfstudioParams)
     oracle: OracleParams = Field(default_factory=OracleParams)
     view_size_px: int | None = Field(default=None, ge=32, le=4096, description=(
-        "stereo: re-cut the views at this size from the equirect frames (input frames) with the SfM poses "
+        "stereo, multiview: re-cut the views at this size from the equirect frames (input frames) with the SfM poses "
         "and scaled intrinsics, so SfM runs on small views and the dense step on large ones; None: sfm's views"))
     export_ply: bool = Field(default=False, description="also write cloud.ply (for people)")
     quality_points: int = Field(default=200_000, ge=1000, description="points sampled for the truth distance")
@@ -65,15 +69,19 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
             if name not in ctx.inputs:
                 raise InputError(f"nerf backend {params.backend!r} needs input `{name}` (from sfm)")
         sparse = xyz_of(open_cloud(ctx.inputs["sparse"])).astype(np.float64)
-        if params.backend == "stereo":
+        if params.backend in ("stereo", "multiview"):
             views_dir = Path(ctx.inputs["views"])
             dense_cameras = cameras
             if params.view_size_px is not None:
                 dense_cameras, views_dir = _recut(ctx, cameras, params.view_size_px)
                 report["view_size_px"] = params.view_size_px
-            chunks, pair_report = dense_stereo(dense_cameras, views_dir, sparse, params.stereo,
-                                               track=ctx.progress.track)
-            report["stereo"] = pair_report
+            if params.backend == "stereo":
+                chunks, pair_report = dense_stereo(dense_cameras, views_dir, sparse, params.stereo,
+                                                   track=ctx.progress.track)
+            else:
+                chunks, pair_report = dense_multiview(dense_cameras, views_dir, sparse, params.stereo,
+                                                      params.multiview, track=ctx.progress.track)
+            report[params.backend] = pair_report
             if pair_report["accepted"] == 0:
                 raise InputError(f"no stereo pair passed the sparse-point check ({pair_report})",
                                  hint="the frames may be too close or too far apart; check the sfm report")
