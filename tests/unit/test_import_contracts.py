@@ -1,15 +1,20 @@
 """The boundary rules of docs/architecture.md, as import-linter contracts (pyproject.toml).
 
 The tree keeps every contract, and each contract bites: in a throwaway copy of the source roots,
-one injected import per rule makes exactly that contract fail, naming the injected line.
+one injected import per rule makes exactly that contract fail, naming the injected line. No
+contract ignores an import, and only bench modules (developer tools of `make bench`) may import
+roomflow.testing.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import re
 import shutil
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -51,6 +56,16 @@ def _contract_lines(output: str) -> dict[str, str]:
 def test_the_tree_keeps_every_contract():
     result = lint(ROOT)
     assert result.returncode == 0, result.stdout[-4000:]
+
+
+def test_no_contract_ignores_an_import_and_only_benches_may_use_the_test_helpers():
+    contracts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
+    assert [c["name"] for c in contracts if c.get("ignored_imports")] == []
+    helpers = [c for c in contracts if "roomflow.testing" in c.get("protected_modules", [])]
+    assert len(helpers) == 1 and helpers[0]["type"] == "protected"
+    for module in helpers[0]["allowed_importers"]:
+        assert re.fullmatch(r"roomflow\.[a-z]+\.bench_[a-z_]+", module), f"{module} is not a bench module"
+        assert importlib.util.find_spec(module) is not None, f"{module} does not exist"
 
 
 def test_each_contract_fails_on_an_injected_violation(tmp_path):

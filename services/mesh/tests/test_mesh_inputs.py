@@ -11,7 +11,7 @@ from roomflow.core.errors import InputError
 from roomflow.mesh.build import PRESETS, build_case
 from roomflow.mesh.checkmesh import parse_check_mesh
 from roomflow.mesh.dicts import vent_topo_set_dict
-from roomflow.mesh.sample_scenes import tiny_room_scene
+from roomflow.testing.scenes import tiny_room_scene
 from roomflow.mesh.surfaces import clean_mesh, find_air_point, inside_any, tier_blocks
 
 

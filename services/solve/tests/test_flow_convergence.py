@@ -11,7 +11,7 @@ import json
 import pytest
 
 from roomflow.mesh.build import PRESETS, build_case
-from roomflow.mesh.sample_scenes import tiny_room_scene
+from roomflow.testing.scenes import tiny_room_scene
 from roomflow.metrics.compute import configuration_metrics
 from roomflow.metrics.results_folder import load_results
 from roomflow.solve.solve_case import SolveParams, solve_case

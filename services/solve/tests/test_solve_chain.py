@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from roomflow.mesh.build import PRESETS, build_case
-from roomflow.mesh.sample_scenes import tiny_room_scene
+from roomflow.testing.scenes import tiny_room_scene
 from roomflow.core.foam import relaxation_keys_matching
 from roomflow.core.progress import Progress
 from roomflow.solve.solve_case import SolveParams, solve_case

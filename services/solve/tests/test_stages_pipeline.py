@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from roomflow.mesh.sample_scenes import tiny_room_scene
+from roomflow.testing.scenes import tiny_room_scene
 from roomflow.core.runner import PipelineSpec, Step, run_pipeline
 from roomflow.core.store.folder import FolderStore
 

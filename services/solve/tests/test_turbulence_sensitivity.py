@@ -28,7 +28,7 @@ def test_t50_spread_across_models(tmp_path):
 
 @pytest.mark.slow
 def test_tiny_room_through_mesh_solve_metrics(tmp_path):
-    from roomflow.mesh.sample_scenes import tiny_room_scene
+    from roomflow.testing.scenes import tiny_room_scene
 
     scene_path = tmp_path / "scene.json"
     scene_path.write_text(tiny_room_scene().model_dump_json())

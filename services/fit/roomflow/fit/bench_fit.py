@@ -1,11 +1,11 @@
 """Benchmarks and accuracy figures of the fit stage on sampled-point instances of synth truth scenes.
 
-Input (stated with every figure): the synth preset's TRUE scene (roomflow.synth layout, no
+Input (stated with every figure): the synth preset's TRUE scene (the synth stage with frames=0: no
 rendering), its objects' asset meshes sampled at 8 mm with 3 mm noise, faces turned away from four
 cameras at 1.5 m or facing down removed, 30% of chairs with legs cut off 5 mm below the body
 (one fragment per leg), 3 floaters per object (each a separate 5-point instance), (auditorium)
-15% of chairs split into seat and back parts 6 cm apart; the room cloud is the shell sampled at 3 cm with 3 mm noise and 20k floaters. Scored with
-roomflow.evaluate.scoring.evaluate_scenes.
+15% of chairs split into seat and back parts 6 cm apart; the room cloud is the shell sampled at 3 cm with 3 mm noise and 20k floaters. Scored by the
+evaluate stage. Both stages run through roomflow.core.local_run (this module imports neither).
 
     .venv/bin/python -m roomflow.fit.bench_fit [preset ...]   (or: healing)
 
@@ -16,11 +16,15 @@ is fully visible) and the instance split is the truth's: this measures fitting, 
 from __future__ import annotations
 
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
+from roomflow.core.contracts.evaluation import EvaluationReport
 from roomflow.core.contracts.scene import Scene
+from roomflow.core.local_run import run_stage_locally
 from roomflow.fit.fit_scene import FitParams, fit_scene
 from roomflow.fit.instances_io import CategoryInstances
 from roomflow.fit.fragments import Fragment
@@ -28,11 +32,19 @@ from roomflow.fit.shell import fit_shell
 from roomflow.fit.synthetic import Corruption, instances_from_scene, room_cloud
 
 
-def truth_scene(preset: str) -> Scene:
-    from roomflow.synth.layout import build_room
-    from roomflow.synth.spec import preset_spec
+def truth_scene(preset: str, work: Path) -> Scene:
+    """The true scene of synth preset ``preset`` (seed 0), from the synth stage asked for no frames."""
+    capture = run_stage_locally("synth", {}, {"preset": preset, "frames": 0}, work / "synth").outputs["capture"]
+    return Scene.model_validate_json((capture / "truth" / "scene.json").read_text())
 
-    return build_room(preset_spec(preset)).scene
+
+def evaluate(truth: Scene, scene: Scene, work: Path) -> EvaluationReport:
+    """The evaluate stage's report of ``scene`` against ``truth``."""
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "truth.json").write_text(truth.model_dump_json())
+    (work / "pred.json").write_text(scene.model_dump_json())
+    run = run_stage_locally("evaluate", {"truth": work / "truth.json", "pred": work / "pred.json"}, None, work)
+    return EvaluationReport.model_validate_json(run.outputs["evaluation"].read_text())
 
 
 def corrupted_inputs(truth: Scene, seed: int = 0, tier_split: float = 0.0):
@@ -47,15 +59,18 @@ def corrupted_inputs(truth: Scene, seed: int = 0, tier_split: float = 0.0):
 
 def run_preset(preset: str, seed: int = 0) -> dict:
     """Fit one preset and score it; returns the evaluation report and timings."""
-    from roomflow.evaluate.scoring import evaluate_scenes
+    with tempfile.TemporaryDirectory(prefix="bench_fit_") as folder:
+        return _run_preset(preset, seed, Path(folder))
 
-    truth = truth_scene(preset)
+
+def _run_preset(preset: str, seed: int, work: Path) -> dict:
+    truth = truth_scene(preset, work)
     instances, cloud = corrupted_inputs(truth, seed, tier_split=0.15 if truth.shell.tiers else 0.0)
     started, cpu_started = time.perf_counter(), time.process_time()
     shell = fit_shell(cloud).shell
     scene, report = fit_scene(instances, shell, FitParams(), name=preset)
     elapsed, cpu = time.perf_counter() - started, time.process_time() - cpu_started
-    evaluation = evaluate_scenes(truth, scene)
+    evaluation = evaluate(truth, scene, work / "evaluate")
     yaw_errors = [m.yaw_error_deg for m in evaluation.categories["chair"].matches] \
         if "chair" in evaluation.categories and hasattr(evaluation.categories["chair"], "matches") else []
     return {"preset": preset, "evaluation": evaluation, "room_s": elapsed, "room_cpu_s": cpu, "per_chair_s": report.timings_s["per_chair"],

@@ -1,9 +1,11 @@
 """Measure segment (oracle) -> lift -> instance on a synthetic capture against its truth.
 
 Cameras are the capture's TRUE rig views (the sfm oracle's), the cloud is the truth-depth cloud
-with noise and floaters (the nerf oracle's), masks come from the oracle segmenter with its
-default corruption. Prints / returns per category point precision and recall of the lifted
-points and the true instances covered by components (roomflow.lift.evaluation).
+with noise and floaters (the nerf stage's oracle backend), masks come from the segment stage's
+oracle backend with its default corruption. Every stage runs through roomflow.core.local_run
+(this module imports no other stage). Prints / returns per category point precision and recall of
+the lifted points and the true instances covered by components (roomflow.lift.evaluation);
+timings are each stage run's wall time, storing its inputs and outputs included.
 
     .venv/bin/python -m roomflow.lift.evaluate_capture CAPTURE_DIR WORK_DIR [--size 480] [--stride 4]
 """
@@ -15,82 +17,85 @@ import json
 import logging
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from roomflow.core.contracts.capture import CaptureManifest
-from roomflow.core.contracts.loading import load_model
-from roomflow.core.formats.cloud import CloudWriter, make_cloud
+from roomflow.core.contracts.capture import load_capture
+from roomflow.core.formats.cloud import open_cloud, xyz_of
 from roomflow.core.geometry.rig import RigParams, truth_camera_set
-from roomflow.instance.stage import InstanceParams, instance
-from roomflow.testing.boxscene import stage_context
-from roomflow.core.contracts.cameras import CameraSet
+from roomflow.core.local_run import run_stage_locally
 from roomflow.lift.evaluation import PointTruth, covered_instances, precision_recall
-from roomflow.lift.stage import LiftParams, lift
-from roomflow.segment.stage import SegmentParams, segment
 
 log = logging.getLogger("roomflow.lift.evaluate")
 
 
 def oracle_inputs(capture_dir: Path, work: Path, size_px: int, stride: int, floater_share: float,
                   noise_m: float, seed: int = 0) -> tuple[Path, Path, PointTruth]:
-    """cameras.json (true rig views), cloud.npy (truth depth + noise + floaters) and each point's truth.
+    """cameras.json (true rig views), the nerf oracle's cloud (truth depth + noise + floaters) and each point's truth.
 
     The truth is the provenance of each point: the instance / category of the equirect pixel it was
-    back-projected from; points the nerf oracle moved into free space (floaters: distance off the
-    rendered depth by more than 5 cm + 5 sigma of the noise) get instance -1."""
-    from roomflow.nerf.oracle_cloud import OracleParams, oracle_chunks
-
-    manifest = load_model(CaptureManifest, capture_dir / "capture.json")
+    back-projected from (the oracle writes one point per valid depth pixel at the stride, frame by
+    frame); points the oracle moved into free space (floaters: distance off the rendered depth by
+    more than 5 cm + 5 sigma of the noise) get instance -1."""
+    manifest = load_capture(capture_dir)
     poses = [(f.index, np.asarray(f.world_from_pano), np.asarray(f.centre)) for f in manifest.frames]
     cameras = truth_camera_set(poses, RigParams(size_px=size_px))
     cameras_path = work / "cameras.json"
     cameras_path.write_text(cameras.model_dump_json())
-    cloud_path = work / "cloud.npy"
-    params = OracleParams(pixel_stride=stride, noise_m=noise_m, floater_share=floater_share, seed=seed)
-    records = [f for f in manifest.frames if f.depth and f.centre is not None]  # as oracle_chunks
-    instances, categories = [], []
-    with CloudWriter(cloud_path) as writer:
-        for record, (xyz, rgb) in zip(records, oracle_chunks(manifest, capture_dir, None, params)):
-            writer.append(make_cloud(xyz, rgb))
-            depth = np.load(capture_dir / record.depth)[::stride, ::stride]
-            with np.load(capture_dir / record.labels) as archive:
-                instance_map = archive["instance"][::stride, ::stride]
-                category_map = archive["category"][::stride, ::stride]
-            valid = depth > 0
-            moved = np.abs(np.linalg.norm(xyz - np.asarray(record.centre), axis=1) - depth[valid]) > 0.05 + 5 * noise_m
-            instances.append(np.where(moved, -1, instance_map[valid]).astype(np.int32))
-            categories.append(np.where(moved, -1, category_map[valid].astype(np.int16)))
+    oracle = {"pixel_stride": stride, "noise_m": noise_m, "floater_share": floater_share, "seed": seed}
+    cloud_path = run_stage_locally("nerf", {"cameras": cameras_path, "capture": capture_dir},
+                                   {"backend": "oracle", "oracle": oracle, "quality_points": 1000},
+                                   work / "nerf").outputs["cloud"]
+    xyz = xyz_of(open_cloud(cloud_path))
+    records = [f for f in manifest.frames if f.depth and f.centre is not None]  # the oracle's frames
+    instances, categories, start = [], [], 0
+    for record in records:
+        depth = np.load(capture_dir / record.depth)[::stride, ::stride]
+        with np.load(capture_dir / record.labels) as archive:
+            instance_map = archive["instance"][::stride, ::stride]
+            category_map = archive["category"][::stride, ::stride]
+        valid = depth > 0
+        chunk = xyz[start:start + int(valid.sum())]
+        start += len(chunk)
+        moved = np.abs(np.linalg.norm(chunk - np.asarray(record.centre), axis=1) - depth[valid]) > 0.05 + 5 * noise_m
+        instances.append(np.where(moved, -1, instance_map[valid]).astype(np.int32))
+        categories.append(np.where(moved, -1, category_map[valid].astype(np.int16)))
+    if start != len(xyz):
+        raise RuntimeError(f"the oracle cloud has {len(xyz)} points, the capture's depth maps {start}")
     truth = PointTruth(np.concatenate(instances), np.concatenate(categories), list(manifest.categories))
     return cameras_path, cloud_path, truth
 
 
 def evaluate(capture_dir: Path, work: Path, size_px: int = 480, stride: int = 4, floater_share: float = 0.05,
-             noise_m: float = 0.003, segment_params: SegmentParams | None = None,
-             lift_params: LiftParams | None = None, instance_params: InstanceParams | None = None,
+             noise_m: float = 0.003, segment_params: dict[str, Any] | None = None,
+             lift_params: dict[str, Any] | None = None, instance_params: dict[str, Any] | None = None,
              categories: tuple[str, ...] = ("chair", "table")) -> dict:
+    """The figures of the chain on ``capture_dir``; stage params as mappings (their stages' params models)."""
     work.mkdir(parents=True, exist_ok=True)
     timings = {}
     started = time.perf_counter()
     cameras, cloud, truth = oracle_inputs(capture_dir, work, size_px, stride, floater_share, noise_m)
     timings["inputs_s"] = time.perf_counter() - started
     started = time.perf_counter()
-    masks = segment(stage_context("segment", {"cameras": cameras, "capture": capture_dir}, work / "segment"),
-                    segment_params or SegmentParams(backend="oracle"))["masks"]
+    masks = run_stage_locally("segment", {"cameras": cameras, "capture": capture_dir},
+                              segment_params or {"backend": "oracle"}, work / "segment").outputs["masks"]
     timings["segment_s"] = time.perf_counter() - started
     started = time.perf_counter()
-    lift_ctx = stage_context("lift", {"cloud": cloud, "cameras": cameras, "masks": masks}, work / "lift")
-    lifted = lift(lift_ctx, lift_params or LiftParams())
+    lifted = run_stage_locally("lift", {"cloud": cloud, "cameras": cameras, "masks": masks}, lift_params,
+                               work / "lift")
     timings["lift_s"] = time.perf_counter() - started
     started = time.perf_counter()
-    instances = instance(stage_context("instance", {"lifted": lifted["lifted"]}, work / "instance"),
-                         instance_params or InstanceParams(categories=list(categories)))["instances"]
+    instances = run_stage_locally("instance", {"lifted": lifted.outputs["lifted"]},
+                                  instance_params or {"categories": list(categories)},
+                                  work / "instance").outputs["instances"]
     timings["instance_s"] = time.perf_counter() - started
-    report = {"points": int(len(truth.instance)), "point_views": int(lift_ctx.figures.get("point_views", 0)),
-              "views": len(load_model(CameraSet, cameras).views), "floaters": int((truth.instance < 0).sum()),
+    views = json.loads(cameras.read_text())["views"]
+    report = {"points": int(len(truth.instance)), "point_views": int(lifted.figures.get("point_views", 0)),
+              "views": len(views), "floaters": int((truth.instance < 0).sum()),
               "timings": {k: round(v, 1) for k, v in timings.items()}, "categories": {}}
     for category in categories:
-        index = np.load(lifted["lifted"] / f"{category}.npz")["index"]
+        index = np.load(lifted.outputs["lifted"] / f"{category}.npz")["index"]
         precision, recall = precision_recall(index, truth.is_category(category))
         labels = np.load(instances / f"{category}.npz")["labels"]
         truth_ids = set(np.unique(truth.instance[truth.is_category(category)]).tolist()) - {0, -1}

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from roomflow.mesh.build import PRESETS, build_case
-from roomflow.mesh.sample_scenes import classroom_scene
+from roomflow.testing.scenes import classroom_scene
 
 CONFIGURATIONS = ("empty", "chairs", "chairs+tables", "occupants")
 

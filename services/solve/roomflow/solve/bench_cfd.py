@@ -2,6 +2,8 @@
 and our own overhead (case writing, log parsing, results) as a share of the solvers' time.
 
 Run: ``.venv/bin/python -m roomflow.solve.bench_cfd`` (prints one JSON line per run and a summary).
+The tiny furnished room (roomflow.testing.scenes) is meshed by the mesh stage through
+roomflow.core.local_run; mesh seconds are that stage run's wall time (meshing and storing the case).
 """
 
 from __future__ import annotations
@@ -14,9 +16,20 @@ import tempfile
 import time
 from pathlib import Path
 
-from roomflow.mesh.build import PRESETS, build_case
-from roomflow.mesh.sample_scenes import tiny_room_scene
+from roomflow.core.local_run import LocalRun, run_stage_locally
 from roomflow.solve.solve_case import SolveParams, solve_case
+from roomflow.testing.scenes import tiny_room_scene
+
+
+def mesh_tiny_room(root: Path, base_cell_m: float) -> tuple[LocalRun, float]:
+    """The tiny room's ``occupants`` configuration meshed by the mesh stage (coarse preset); (run, wall s)."""
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "scene.json").write_text(tiny_room_scene().model_dump_json())
+    started = time.perf_counter()
+    meshed = run_stage_locally("mesh", {"scene": root / "scene.json"},
+                               {"configuration": "occupants", "preset": "coarse", "base_cell_m": base_cell_m},
+                               root / "mesh", use_cache=False)
+    return meshed, time.perf_counter() - started
 
 
 def bench_cfd(base_cell_m: float = 0.1, iterations: int = 200, scalar_steps: int = 100,
@@ -24,15 +37,13 @@ def bench_cfd(base_cell_m: float = 0.1, iterations: int = 200, scalar_steps: int
     """Mesh the tiny furnished room once, then solve it with each rank count; one dict per run."""
     root = Path(tempfile.mkdtemp(prefix="bench_cfd_"))
     try:
-        started = time.perf_counter()
-        _, report = build_case(tiny_room_scene(), "occupants",
-                               PRESETS["coarse"].model_copy(update={"base_cell_m": base_cell_m}), root / "case")
-        mesh_seconds = time.perf_counter() - started
+        meshed, mesh_seconds = mesh_tiny_room(root, base_cell_m)
+        case = meshed.outputs["case"]
         runs = []
         for count in ranks:
             params = SolveParams(iterations=iterations, scalar_dt_s=1.0, scalar_end_time_s=float(scalar_steps),
                                  ranks=count)
-            info = solve_case(root / "case", params, root / f"work{count}", root / f"results{count}")
+            info = solve_case(case, params, root / f"work{count}", root / f"results{count}")
             walls = info["wall_seconds"]
             ours = walls["case_write"] + walls["log_parse"] + walls["results"]
             solver = walls["simple"] + walls["scalar"]
@@ -63,20 +74,19 @@ def scalar_share(base_cell_m: float = 0.125, iterations: int = 300) -> list[dict
     adaptive step, on the same mesh in the same run; one dict per variant."""
     root = Path(tempfile.mkdtemp(prefix="bench_cfd_share_"))
     try:
-        started = time.perf_counter()
-        _, report = build_case(tiny_room_scene(), "occupants",
-                               PRESETS["coarse"].model_copy(update={"base_cell_m": base_cell_m}), root / "case")
-        mesh_seconds = time.perf_counter() - started
+        meshed, mesh_seconds = mesh_tiny_room(root, base_cell_m)
+        case = meshed.outputs["case"]
         rows = []
         for label, cap in (("fixed V/Q/200 (baseline)", None), ("adaptive", SolveParams().scalar_max_dt_time_constants)):
             params = SolveParams(iterations=iterations, scalar_max_dt_time_constants=cap)
-            info = solve_case(root / "case", params, root / f"work_{cap}", root / f"results_{cap}")
+            info = solve_case(case, params, root / f"work_{cap}", root / f"results_{cap}")
             walls = info["wall_seconds"]
             rows.append({"variant": label, "cells": info["cells"], "iterations": info["simple_iterations"],
                          "scalar_steps": info["scalar_step_count"], "simple_s": walls["simple"],
                          "scalar_s": walls["scalar"], "scalar_share": walls["scalar"] / (walls["simple"] + walls["scalar"]),
                          "us_per_cell_iteration": 1e6 * info["seconds_per_simple_iteration"] / info["cells"]})
-        print(f"mesh: {report.cells} cells in {mesh_seconds:.1f} s = {report.cells / mesh_seconds:.0f} cells/s")
+        cells = meshed.figures["cells"]
+        print(f"mesh: {cells} cells in {mesh_seconds:.1f} s = {cells / mesh_seconds:.0f} cells/s")
         for row in rows:
             print(f"{row['variant']}: {row['cells']} cells, SIMPLE {row['iterations']} it {row['simple_s']:.1f} s "
                   f"({row['us_per_cell_iteration']:.1f} us/cell/iteration), scalar {row['scalar_steps']} steps "

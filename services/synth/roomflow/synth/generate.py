@@ -7,12 +7,13 @@ from typing import Literal
 
 from pydantic import Field
 
-from roomflow.core.contracts.capture import CaptureManifest
+from roomflow.core.contracts.capture import CAPTURE_MANIFEST_NAME, CaptureManifest
 from roomflow.core.errors import InputError
 from roomflow.core.params import StageParams
 from roomflow.core.progress import Progress
 from roomflow.synth.capture import render_capture
-from roomflow.synth.layout import build_room
+from roomflow.synth.layout import SynthRoom, build_room
+from roomflow.synth.render import CATEGORIES
 from roomflow.synth.spec import RoomSpec, load_spec, parse_spec, preset_spec
 
 
@@ -22,7 +23,9 @@ class SynthParams(StageParams):
     preset: str | None = Field(default="tiny", description="built-in room: tiny, classroom-mixed, classroom-chairs, auditorium-tiered")
     spec: dict | None = Field(default=None, description="a RoomSpec as a mapping (wins over preset)")
     seed: int = Field(default=0, description="random seed of the layout jitter, camera path and textures")
-    frames: int | None = Field(default=None, ge=1, le=2000, description="number of 360 frames (default: the spec's)")
+    frames: int | None = Field(default=None, ge=0, le=2000, description=(
+        "number of 360 frames (default: the spec's); 0: no rendering, only capture.json (no frames) and "
+        "truth/scene.json, for benches that need the true scene alone"))
     width: int = Field(default=2048, ge=64, le=8192, description="equirect width in pixels (height = width / 2)")
     video: bool = Field(default=True, description="also write video.mp4")
     random: int | None = Field(default=None, description="draw random room number RANDOM (wins over preset and spec)")
@@ -50,11 +53,25 @@ def synthesize(params: SynthParams, out_dir: Path, progress: Progress | None = N
     """Generate the room (validated before any rendering) and render its capture into out_dir."""
     spec = resolve_spec(params, spec_file)
     room = build_room(spec, seed=params.seed)
-    frames = params.frames or spec.frames
+    frames = spec.frames if params.frames is None else params.frames
     if params.metres_per_frame is not None:
         from roomflow.synth.random_rooms import frames_for
 
         frames = frames_for(spec.size, spec.path, params.metres_per_frame)
     name = params.preset if spec_file is None and params.spec is None and params.random is None else spec.name
+    if frames == 0:
+        return write_truth_only(room, out_dir, name, params), {}
     return render_capture(room, spec, out_dir, frames=frames, width=params.width, seed=params.seed,
                           progress=progress, preset=name, video=params.video)
+
+
+def write_truth_only(room: SynthRoom, out_dir: Path, name: str | None, params: SynthParams) -> CaptureManifest:
+    """A capture of zero frames: truth/scene.json and a capture.json listing no frame (markers, height)."""
+    (out_dir / "truth").mkdir(parents=True, exist_ok=True)
+    (out_dir / "truth" / "scene.json").write_text(room.scene.model_dump_json(indent=1))
+    manifest = CaptureManifest(kind="synthetic", preset=name, seed=params.seed, width=params.width,
+                               height=params.width // 2, video=None, frames=[], categories=list(CATEGORIES),
+                               markers=room.markers, truth_scene="truth/scene.json",
+                               room_height_m=room.scene.shell.size[2])
+    (out_dir / CAPTURE_MANIFEST_NAME).write_text(manifest.model_dump_json(indent=1))
+    return manifest

@@ -1,4 +1,4 @@
-"""Hand-made scenes with known layout for mesh/solve tests, benchmarks and demos (room frame, m).
+"""Hand-made scenes with known layout for the mesh and solve tests and benches (room frame, m).
 
 - :func:`tiny_room_scene`: a 2.0 x 1.6 x 1.5 m room, one supply and one exhaust, a table and a
   chair with a seated occupant (meshes in a few seconds at a 0.1 m base cell).
