@@ -130,6 +130,7 @@ def test_voxeldown_refuses_a_nan_cloud_in_one_line(tmp_path, capsys):
                  "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 2 and "1 of 500 points have a NaN" in err and "Traceback" not in err
+    assert f"{tmp_path / 'cloud.npy'}: 1 of 500" in err  # the user's own file, not the stage's work copy
     assert not (tmp_path / "out").exists()
 
 

@@ -30,15 +30,17 @@ def _hostile_tree(store: FolderStore, member_path: str) -> ArtifactRef:
 
 
 @pytest.mark.parametrize("member_path", ["../escaped.txt", "a/../../escaped.txt", "a/../../../x",
-                                         "/tmp/roomflow-absolute-escape.txt", "a\\..\\..\\x", "", "./"])
+                                         "ABSOLUTE", "a\\..\\..\\x", "", "./"])
 def test_tree_member_outside_the_destination_is_refused_before_a_byte_is_written(tmp_path, member_path):
+    absolute = tmp_path / "absolute-escape.txt"
+    member_path = str(absolute) if member_path == "ABSOLUTE" else member_path
     store = FolderStore(tmp_path / "store")
     tree = _hostile_tree(store, member_path)
     destination = tmp_path / "out" / "dest"
     with pytest.raises(InputError, match="member"):
         store.materialize(tree, destination)
     assert not (tmp_path / "out" / "escaped.txt").exists() and not (tmp_path / "escaped.txt").exists()
-    assert not Path("/tmp/roomflow-absolute-escape.txt").exists()
+    assert not absolute.exists()
     assert not destination.exists()  # refused before anything, the safe member included
 
 

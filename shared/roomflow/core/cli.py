@@ -103,7 +103,8 @@ def cmd_stage(args: argparse.Namespace) -> int:
             raise RoomflowError(f"input {name}: {path} does not exist", hint="check the path")
         inputs[name] = store.put_tree(path, name=path.name) if path.is_dir() else store.put_file(path)
     job = StageJob(job_id=f"cli-{args.stage}", run_id="cli", stage=args.stage, inputs=inputs, params=params)
-    result = execute_job(job, store, show_bar=None)
+    labels = {name: str(Path(value)) for name, value in _parse_assignments(args.input, "--in").items()}
+    result = execute_job(job, store, show_bar=None, input_labels=labels)  # errors name the user's paths
     if not result.ok:
         raise RoomflowError(f"stage {args.stage} failed: {result.error}")
     out = Path(args.out)

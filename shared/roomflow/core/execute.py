@@ -78,8 +78,13 @@ def cached_result(store: ArtifactStore, key: str) -> StageResult | None:
 
 def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = None,
                 progress_listener: Callable[[float, str], None] | None = None,
-                show_bar: bool | None = None, use_cache: bool = True) -> StageResult:
-    """Execute a job; never raises for stage failures: they come back as a failed StageResult."""
+                show_bar: bool | None = None, use_cache: bool = True,
+                input_labels: dict[str, str] | None = None) -> StageResult:
+    """Execute a job; never raises for stage failures: they come back as a failed StageResult.
+
+    An error naming an input's copy in the work dir names it by ``input_labels[name]`` instead
+    (the CLI passes the user's own paths), else as ``input 'NAME' (FILE NAME)``.
+    """
     started = time.monotonic()
     worker = socket.gethostname()
     try:
@@ -95,8 +100,8 @@ def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = No
     work_root = Path(work_root or tempfile.gettempdir()).resolve()  # stages may chdir (OpenFOAM -case)
     work_root.mkdir(parents=True, exist_ok=True)
     work_dir = Path(tempfile.mkdtemp(prefix=f"{spec.name}-", dir=work_root))
+    local_inputs: dict[str, Path] = {}
     try:
-        local_inputs: dict[str, Path] = {}
         for name, ref in job.inputs.items():
             local_inputs[name] = store.materialize(
                 ref, confined(work_dir / "inputs", f"{name}/{ref.name or name}", f"input {name}"))
@@ -132,6 +137,9 @@ def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = No
         log.exception("stage %s failed", spec.name)
         kind, message = "internal", f"{type(error).__name__}: {error}"
     # failed: keep the work files (logs, partial cases) for inspection and say where they are
+    for name, local in sorted(local_inputs.items(), key=lambda item: -len(str(item[1]))):
+        label = (input_labels or {}).get(name) or f"input {name!r} ({job.inputs[name].name or name})"
+        message = message.replace(str(local), label)
     message = f"{message} [work files kept in {work_dir}]"
     return StageResult(job_id=job.job_id, run_id=job.run_id, stage=spec.name, stage_version=spec.version,
                        cache_key=key, ok=False, error=message, error_kind=kind,
