@@ -140,8 +140,13 @@ def truth_report(cloud: np.ndarray, cameras: CameraSet, capture, capture_dir: Pa
     points = xyz_of(cloud[chosen]).astype(np.float64)
     result = {"raw": distance_figures(scene, points)}
     fit = fit_to_truth(cameras, capture)
-    if fit is not None:
-        result["fitted"] = distance_figures(scene, transform_points(points, np.asarray(fit["truth_from_estimate"])))
-    else:
-        result["fitted"] = result["raw"]
+    fitted = transform_points(points, np.asarray(fit["truth_from_estimate"])) if fit is not None else points
+    result["fitted"] = distance_figures(scene, fitted) if fit is not None else result["raw"]
+    if capture.truth_scene and (Path(capture_dir) / capture.truth_scene).is_file():
+        from roomflow.core.contracts.scene import Scene
+        from roomflow.nerf.truth_distance import horizontal_surfaces, points_near
+
+        surfaces = horizontal_surfaces(Scene.model_validate_json((Path(capture_dir) / capture.truth_scene).read_text()))
+        if surfaces is not None:  # seats and table tops: estimated over the whole cloud from the sample
+            result["seat_top_points_2cm"] = int(points_near(surfaces, fitted) * len(cloud) / len(points))
     return result

@@ -53,3 +53,31 @@ def distance_figures(scene, points: np.ndarray) -> dict:
     return {"points_compared": int(len(points)), "median_m": float(np.median(distance)),
             "p90_m": float(np.percentile(distance, 90)), "within_2cm": float(np.mean(distance < 0.02)),
             "within_5cm": float(np.mean(distance < 0.05))}
+
+
+def horizontal_surfaces(truth: "Scene", min_height_m: float = 0.3, min_up: float = 0.9):
+    """Open3D RaycastingScene of the upward faces of the truth furniture above ``min_height_m`` (seats,
+    table tops: the surfaces a walk at eye height sees obliquely), or None without furniture."""
+    import open3d as o3d
+
+    from roomflow.core import assets
+
+    scene, faces_added = o3d.t.geometry.RaycastingScene(), 0
+    for obj in truth.objects:
+        if obj.category not in ("chair", "table"):
+            continue
+        mesh = assets.object_mesh(obj)
+        up = (mesh.face_normals[:, 2] >= min_up) & (mesh.triangles_center[:, 2] >= min_height_m)
+        if up.any():
+            scene.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)),
+                                o3d.core.Tensor(np.asarray(mesh.faces[up], np.uint32)))
+            faces_added += int(up.sum())
+    return scene if faces_added else None
+
+
+def points_near(scene, points: np.ndarray, within_m: float = 0.02) -> int:
+    """How many points lie within ``within_m`` of the scene's surface."""
+    import open3d as o3d
+
+    distance = scene.compute_distance(o3d.core.Tensor(np.asarray(points, np.float32))).numpy()
+    return int(np.count_nonzero(distance < within_m))
