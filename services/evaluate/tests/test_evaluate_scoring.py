@@ -1,15 +1,14 @@
 """The evaluator scores the truth as perfect and a perturbed copy with exactly the injected errors."""
 
 import json
-import logging
 
 import numpy as np
 import pytest
 
 from roomflow.core.contracts.scene import Pose, SceneObject
 from roomflow.evaluate.scoring import EvaluateParams, evaluate_scenes, yaw_difference_deg
-from roomflow.core.progress import Progress
-from roomflow.core.stages import StageContext, get_stage
+from roomflow.core.stages import get_stage
+from roomflow.testing.stages import stage_context
 from roomflow.synth.layout import build_room
 from roomflow.synth.spec import preset_spec
 
@@ -85,8 +84,7 @@ def test_evaluate_stage_writes_the_report(tmp_path, truth):
     (tmp_path / "truth.json").write_text(truth.model_dump_json())
     (tmp_path / "pred.json").write_text(truth.model_dump_json())
     spec = get_stage("evaluate")
-    ctx = StageContext(stage="evaluate", inputs={"truth": tmp_path / "truth.json", "pred": tmp_path / "pred.json"},
-                       work_dir=tmp_path / "w", progress=Progress("evaluate", show_bar=False), log=logging.getLogger("t"))
+    ctx = stage_context("evaluate", {"truth": tmp_path / "truth.json", "pred": tmp_path / "pred.json"}, tmp_path / "w")
     outputs = spec.func(ctx, spec.params_model())
     assert json.loads(outputs["evaluation"].read_text())["perfect"] is True
     assert ctx.figures["chair_recall"] == 1.0

@@ -1,7 +1,6 @@
 """The registered fit stage end to end on sampled synth truth scenes, scored by roomflow.evaluate."""
 
 import json
-import logging
 from pathlib import Path
 
 import numpy as np
@@ -13,16 +12,15 @@ from roomflow.evaluate.scoring import evaluate_scenes
 from roomflow.fit.fit_scene import FitParams
 from roomflow.fit.synthetic import Corruption, instances_from_scene, room_cloud
 from roomflow.core.formats.cloud import make_cloud, save_cloud
-from roomflow.core.progress import Progress
-from roomflow.core.stages import StageContext, get_stage
+from roomflow.core.stages import get_stage
+from roomflow.testing.stages import stage_context
 
 
 def _run(tmp_path: Path, truth: Scene, corruption: Corruption, **params):
     instances = instances_from_scene(truth, corruption, seed=11).write(tmp_path / "instances", corruption.spacing_m)
     cloud = tmp_path / "cloud.npy"
     save_cloud(cloud, make_cloud(room_cloud(truth.shell, spacing_m=0.04, floaters=3000, seed=4).astype(np.float32)))
-    ctx = StageContext("fit", {"instances": instances, "cloud": cloud}, tmp_path / "work", Progress("fit", False),
-                       logging.getLogger("test"))
+    ctx = stage_context("fit", {"instances": instances, "cloud": cloud}, tmp_path / "work")
     outputs = get_stage("fit").func(ctx, FitParams(**params))
     return outputs, Scene.model_validate_json(outputs["scene"].read_text())
 
@@ -84,8 +82,7 @@ def test_nothing_left_is_the_shell_alone_with_warnings(tmp_path):
     (folder / "warnings.json").write_text(json.dumps([lift_line]))
     cloud = tmp_path / "cloud.npy"
     save_cloud(cloud, make_cloud(room_cloud(RoomShell(size=(3.0, 3.5, 2.5)), spacing_m=0.04).astype(np.float32)))
-    ctx = StageContext("fit", {"instances": folder, "cloud": cloud}, tmp_path / "work", Progress("fit", False),
-                       logging.getLogger("test"))
+    ctx = stage_context("fit", {"instances": folder, "cloud": cloud}, tmp_path / "work")
     outputs = get_stage("fit").func(ctx, FitParams())
     scene = Scene.model_validate_json(outputs["scene"].read_text())
     assert scene.objects == [] and abs(scene.shell.size[0] - 3.0) < 0.05 and scene.monitors
@@ -108,8 +105,7 @@ def test_bad_inputs_raise_input_errors(tmp_path, case, message):
         folder.mkdir()
     cloud = tmp_path / "cloud.npy"
     save_cloud(cloud, make_cloud(room_cloud(RoomShell(size=(3.0, 3.0, 2.5)), spacing_m=0.1).astype(np.float32)))
-    ctx = StageContext("fit", {"instances": folder, "cloud": cloud}, tmp_path / "work", Progress("fit", False),
-                       logging.getLogger("test"))
+    ctx = stage_context("fit", {"instances": folder, "cloud": cloud}, tmp_path / "work")
     with pytest.raises(InputError, match=message):
         get_stage("fit").func(ctx, FitParams())
     assert not (tmp_path / "work" / "outputs" / "scene.json").exists()

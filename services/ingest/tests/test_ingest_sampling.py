@@ -1,7 +1,6 @@
 """ingest: sharp-frame sampling from a video and from frame folders; clear errors for bad input."""
 
 import json
-import logging
 from pathlib import Path
 
 import cv2
@@ -10,15 +9,7 @@ import pytest
 
 from roomflow.core.errors import InputError
 from roomflow.ingest.sharpness import pick_sharpest, sample_windows, sharpness
-from roomflow.core.progress import Progress
-from roomflow.core.stages import StageContext, get_stage
-
-
-def run_ingest(inputs: dict, work: Path, **params) -> dict:
-    spec = get_stage("ingest")
-    ctx = StageContext(stage="ingest", inputs=inputs, work_dir=work, progress=Progress("ingest", show_bar=False),
-                       log=logging.getLogger("test"))
-    return spec.func(ctx, spec.params_model(**params))
+from roomflow.testing.stages import run_stage
 
 
 def textured_frame(rng, width=256) -> np.ndarray:
@@ -46,7 +37,7 @@ def test_video_sampling_skips_blurred_frames_and_keeps_source_indices(tmp_path):
         frame = textured_frame(rng)
         writer.write(cv2.GaussianBlur(frame, (0, 0), 4) if index in blurred else frame)
     writer.release()
-    out = run_ingest({"capture": video.parent}, tmp_path / "work", every_n=10, window=5)
+    out = run_stage("ingest", {"capture": video.parent}, tmp_path / "work", every_n=10, window=5)
     manifest = json.loads((out["frames"] / "frames.json").read_text())
     indices = [f["index"] for f in manifest["frames"]]
     assert len(indices) == 3 and indices[0] in (0, 1, 2) and indices[1] in (8, 12) and indices[2] != 19
@@ -67,7 +58,7 @@ def test_frames_per_metre_of_walk_from_a_video_and_a_synthetic_capture(tmp_path)
     for _ in range(40):
         writer.write(textured_frame(rng))
     writer.release()
-    out = run_ingest({"capture": video.parent}, tmp_path / "work", metres_per_frame=0.4, window=1)
+    out = run_stage("ingest", {"capture": video.parent}, tmp_path / "work", metres_per_frame=0.4, window=1)
     assert [f["index"] for f in json.loads((out["frames"] / "frames.json").read_text())["frames"]] == [0, 8, 16, 24, 32]
     from roomflow.core.contracts.scene import RoomShell
     from roomflow.synth.generate import SynthParams, synthesize
@@ -78,7 +69,7 @@ def test_frames_per_metre_of_walk_from_a_video_and_a_synthetic_capture(tmp_path)
     spec = preset_spec("tiny")
     walk = np.linalg.norm(np.diff(serpentine(RoomShell(size=spec.size), spec.path), axis=0), axis=1).sum()
     spacing = walk / 6  # m between the 6 frames
-    out = run_ingest({"capture": tmp_path / "tiny"}, tmp_path / "w2", metres_per_frame=2 * spacing, window=1)
+    out = run_stage("ingest", {"capture": tmp_path / "tiny"}, tmp_path / "w2", metres_per_frame=2 * spacing, window=1)
     assert [f["index"] for f in json.loads((out["frames"] / "frames.json").read_text())["frames"]] == [0, 2, 4]
 
 
@@ -88,7 +79,7 @@ def test_target_count_on_an_image_folder(tmp_path):
     folder.mkdir()
     for index in range(12):
         cv2.imwrite(str(folder / f"img_{index:02d}.jpg"), textured_frame(rng))
-    out = run_ingest({"capture": folder}, tmp_path / "work", target_frames=4, window=1)
+    out = run_stage("ingest", {"capture": folder}, tmp_path / "work", target_frames=4, window=1)
     manifest = json.loads((out["frames"] / "frames.json").read_text())
     assert [f["index"] for f in manifest["frames"]] == [0, 3, 6, 9]
 
@@ -98,9 +89,9 @@ def test_undecodable_video_and_non_equirect_frames_are_input_errors(tmp_path):
     broken.mkdir()
     (broken / "video.mp4").write_bytes(b"\x00\x00\x00\x18ftypmp42 this is not a video" * 10)
     with pytest.raises(InputError, match="cannot decode the video"):
-        run_ingest({"capture": broken}, tmp_path / "w1")
+        run_stage("ingest", {"capture": broken}, tmp_path / "w1")
     square = tmp_path / "square"
     square.mkdir()
     cv2.imwrite(str(square / "a.jpg"), np.zeros((64, 64, 3), np.uint8))
     with pytest.raises(InputError, match="not 2:1"):
-        run_ingest({"capture": square}, tmp_path / "w2")
+        run_stage("ingest", {"capture": square}, tmp_path / "w2")

@@ -12,7 +12,8 @@ from scipy.spatial import cKDTree
 from roomflow.core.errors import InputError
 from roomflow.core.geometry.components import attach_fragments, median_spacing, voxel_components
 from roomflow.instance.stage import InstanceParams, instance
-from roomflow.testing.boxscene import chair, stage_context
+from roomflow.testing.boxscene import chair
+from roomflow.testing.stages import stage_context
 
 
 def _reference_components(points: np.ndarray, voxel: float) -> np.ndarray:

@@ -14,7 +14,8 @@ import pytest
 from roomflow.core.contracts.cameras import CameraSet
 from roomflow.core.contracts.loading import load_model
 from roomflow.instance.stage import InstanceParams, instance
-from roomflow.testing.boxscene import CATEGORY_COLOURS, build_case, stage_context, write_views
+from roomflow.testing.boxscene import CATEGORY_COLOURS, build_case, write_views
+from roomflow.testing.stages import stage_context
 from roomflow.lift.evaluation import covered_instances, precision_recall
 from roomflow.lift.stage import LiftParams, lift
 from roomflow.segment.stage import SegmentParams, segment

@@ -12,7 +12,8 @@ from roomflow.core.contracts.loading import load_model
 from roomflow.core.errors import InputError
 from roomflow.core.formats.cloud import make_cloud, open_cloud, save_cloud, xyz_of
 from roomflow.core.formats.masks import read_index
-from roomflow.testing.boxscene import build_case, stage_context
+from roomflow.testing.boxscene import build_case
+from roomflow.testing.stages import stage_context
 from roomflow.lift.evaluation import point_truth, precision_recall
 from roomflow.lift.lifting import _band_keep
 from roomflow.lift.projection import ViewProjector

@@ -2,7 +2,6 @@
 stereo pair geometry -- on data the tests make."""
 
 import json
-import logging
 import os
 from pathlib import Path
 
@@ -18,8 +17,8 @@ from roomflow.core.geometry.rig import RigParams, truth_camera_set
 from roomflow.nerf.fusion import VoxelVotes
 from roomflow.nerf.nerfstudio_backend import crop_box, read_export, run_nerfstudio, write_transforms
 from roomflow.nerf.stereo import StereoParams, candidate_pairs, pair_depth, rectify_pair
-from roomflow.core.progress import Progress
-from roomflow.core.stages import StageContext, get_stage
+from roomflow.core.stages import get_stage
+from roomflow.testing.stages import run_stage
 
 BOX = np.array([4.0, 3.0, 2.5])
 
@@ -53,13 +52,6 @@ def box_capture(folder: Path, width: int = 512, frames: int = 3) -> CaptureManif
     manifest = CaptureManifest(width=width, height=width // 2, frames=records, video=None, truth_scene=None)
     (folder / "capture.json").write_text(manifest.model_dump_json())
     return manifest
-
-
-def run_stage(name: str, inputs: dict, work: Path, **params) -> dict:
-    spec = get_stage(name)
-    ctx = StageContext(stage=name, inputs=inputs, work_dir=work, progress=Progress(name, show_bar=False),
-                       log=logging.getLogger("test"))
-    return spec.func(ctx, spec.params_model(**params))
 
 
 def test_transforms_json_uses_opengl_camera_to_world(tmp_path):

@@ -13,7 +13,8 @@ from roomflow.core.contracts.cameras import CameraSet
 from roomflow.core.contracts.loading import load_model
 from roomflow.core.errors import BackendUnavailable, InputError
 from roomflow.core.formats.masks import read_index, read_view_labels
-from roomflow.testing.boxscene import CATEGORY_COLOURS, build_case, stage_context, write_views
+from roomflow.testing.boxscene import CATEGORY_COLOURS, build_case, write_views
+from roomflow.testing.stages import stage_context
 from roomflow.segment.oracle import CorruptionParams, OracleSegmenter
 from roomflow.segment.stage import SegmentParams, segment
 

@@ -1,7 +1,6 @@
 """ingest -> sfm -> nerf on the synthetic `tiny` capture with real pycolmap and real SGBM, against truth."""
 
 import json
-import logging
 from pathlib import Path
 
 import cv2
@@ -9,15 +8,7 @@ import numpy as np
 import pytest
 
 from roomflow.core.errors import InputError
-from roomflow.core.progress import Progress
-from roomflow.core.stages import StageContext, get_stage
-
-
-def run_stage(name: str, inputs: dict, work: Path, listener=None, **params) -> dict:
-    spec = get_stage(name)
-    ctx = StageContext(stage=name, inputs=inputs, work_dir=work,
-                       progress=Progress(name, show_bar=False, listener=listener), log=logging.getLogger("test"))
-    return spec.func(ctx, spec.params_model(**params))
+from roomflow.testing.stages import run_stage
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,6 @@
 """The tiny preset renders into a contract-conformant capture whose truth agrees with the geometry."""
 
 import json
-import logging
 
 import cv2
 import numpy as np
@@ -12,8 +11,8 @@ from roomflow.core.contracts.capture import CaptureManifest
 from roomflow.core.contracts.scene import Scene
 from roomflow.core.geometry.equirect import equirect_rays
 from roomflow.core.geometry.rig import RigParams, cut_frame, rig_camera_views
-from roomflow.core.progress import Progress
-from roomflow.core.stages import StageContext, get_stage
+from roomflow.core.stages import get_stage
+from roomflow.testing.stages import stage_context
 from roomflow.synth.capture import render_capture
 from roomflow.synth.layout import build_room
 from roomflow.synth.path import upright_world_from_pano
@@ -131,8 +130,7 @@ def test_aruco_markers_are_detected_where_their_true_corners_project():
 
 def test_synth_stage_writes_the_capture_output(tmp_path):
     spec = get_stage("synth")
-    ctx = StageContext(stage="synth", inputs={}, work_dir=tmp_path, progress=Progress("synth", show_bar=False),
-                       log=logging.getLogger("test"))
+    ctx = stage_context("synth", {}, tmp_path)
     params = spec.params_model(preset="tiny", frames=2, width=128, video=False)
     outputs = spec.func(ctx, params)
     manifest = json.loads((outputs["capture"] / "capture.json").read_text())

@@ -229,15 +229,3 @@ def build_case(root: Path, frames: int = 12, pano_width: int = 256, size_px: int
     rgb = palette[np.maximum(instance, 0)][:, ::-1]
     save_cloud(root / "cloud.npy", make_cloud(xyz.astype(np.float32), rgb))
     return Case(root, scene, root / "capture", root / "cameras.json", root / "cloud.npy", instance)
-
-
-def stage_context(stage: str, inputs: dict[str, Path], work_dir: Path):
-    """A StageContext for calling a stage function directly (tests, benchmarks)."""
-    import logging
-
-    from roomflow.core.progress import Progress
-    from roomflow.core.stages import StageContext
-
-    work_dir.mkdir(parents=True, exist_ok=True)
-    return StageContext(stage=stage, inputs=inputs, work_dir=work_dir, progress=Progress(stage, show_bar=False),
-                        log=logging.getLogger(f"roomflow.{stage}"))

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from roomflow.core.contracts.scene import ProceduralTable, RoomShell, Scene, SceneObject, VentPatch
+from roomflow.core.contracts.scene import RoomShell, Scene, SceneObject
 
 
 @dataclass
@@ -154,37 +154,3 @@ def room_cloud(shell: RoomShell, spacing_m: float = 0.05, noise_m: float = 0.003
     if floaters:
         cloud = np.concatenate([cloud, rng.uniform((0, 0, 0), (lx, ly, h), size=(floaters, 3))])
     return cloud
-
-
-def demo_scene(rows: int = 2, columns: int = 3, seed: int = 0, tiers: int = 0) -> Scene:
-    """A small classroom (or tiered room) with chairs at random yaws, tables and 3 vents."""
-    rng = np.random.default_rng(seed)
-    pitch_x, pitch_y = 1.4, 1.3
-    lx, ly = 1.2 + columns * pitch_x, 1.5 + rows * pitch_y
-    tier_list = []
-    if tiers:
-        from roomflow.core.contracts.scene import Tier
-
-        for k in range(1, tiers + 1):
-            start = 1.5 + (rows * k / (tiers + 1)) * pitch_y
-            start = 1.5 + round((start - 1.5) / pitch_y) * pitch_y - 0.2
-            tier_list.append(Tier(axis="y", start=start, end=ly, floor_z=0.3 * k))
-    shell = RoomShell(kind="tiered" if tier_list else "box", size=(lx, ly, 2.9), tiers=tier_list)
-    objects = []
-    for r in range(rows):
-        for c in range(columns):
-            x, y = 1.0 + c * pitch_x, 1.2 + r * pitch_y
-            z = shell.floor_height_at(x, y)
-            objects.append(SceneObject(id=f"chair-{r}-{c}", category="chair",
-                                       template_id="chair-four-leg" if (r + c) % 2 == 0 else "chair-sled",
-                                       pose={"position": (x, y, z), "yaw_deg": float(rng.uniform(0, 360))},
-                                       size=(0.45, 0.45, 0.85) if (r + c) % 2 == 0 else (0.5, 0.5, 0.9), provenance={"source": "synth"}))
-    if not tiers:
-        table = ProceduralTable(top_length=1.2, top_width=0.6, height=0.74)
-        objects.append(SceneObject(id="table-0", category="table", procedural=table,
-                                   pose={"position": (lx / 2, ly - 0.6, 0.0), "yaw_deg": float(rng.uniform(-20, 20))},
-                                   size=(1.2, 0.6, 0.74), provenance={"source": "synth"}))
-    patches = [VentPatch(id="supply-0", kind="supply", centre=(lx * 0.3, ly * 0.5), size=(0.6, 0.6)),
-               VentPatch(id="supply-1", kind="supply", centre=(lx * 0.7, ly * 0.5), size=(0.6, 0.6)),
-               VentPatch(id="exhaust-0", kind="exhaust", centre=(0.6, ly - 0.5), size=(0.6, 0.3))]
-    return Scene(name="fit-demo", shell=shell, objects=objects, patches=patches)

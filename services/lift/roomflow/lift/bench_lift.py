@@ -24,7 +24,8 @@ import numpy as np
 
 from roomflow.core.formats.cloud import make_cloud, save_cloud
 from roomflow.core.formats.masks import MaskIndex, ViewMasks, write_index, write_view_masks
-from roomflow.testing.boxscene import BoxScene, camera_set, chair, classroom_scene, frame_centres, stage_context
+from roomflow.testing.boxscene import BoxScene, camera_set, chair, classroom_scene, frame_centres
+from roomflow.testing.stages import stage_context
 
 
 def room_cloud(points: int, seed: int = 0) -> np.ndarray:
