@@ -127,3 +127,21 @@ def test_masking():
     assert mask_url("nats://nats:4222") == "nats://nats:4222"
     assert redact("auth s3cret-pw failed for nats://bob:s3cret-pw@h", "s3cret-pw") == \
         "auth *** failed for nats://bob:***@h"
+
+
+def test_waiting_for_nats_warns_once_not_every_attempt(tmp_path, caplog):
+    """nats-py reports each failed attempt; the worker says so once per WARN_EVERY_S (15 s), then one error."""
+    import socket
+
+    from roomflow.core.errors import RoomflowError
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    config = WorkerConfig(stage="voxeldown", nats_url=f"nats://bob:pw-123@127.0.0.1:{port}",
+                          store_url=str(tmp_path / "s"), connect_wait_s=3.0)
+    with caplog.at_level(logging.WARNING, logger="roomflow.core.bus.worker"):
+        with pytest.raises(RoomflowError, match=r"nats://bob:\*\*\*@127\.0\.0\.1:\d+ within 3 s") as caught:
+            asyncio.run(Worker(config).run())
+    warnings = [record for record in caplog.records if record.levelno == logging.WARNING]
+    assert len(warnings) <= 1 and "pw-123" not in caplog.text + str(caught.value)
