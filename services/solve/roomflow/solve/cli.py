@@ -46,10 +46,21 @@ def cmd_turbulence(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_mesh(args: argparse.Namespace) -> int:
+    from roomflow.solve.validate_mesh import mesh_convergence, summary_lines
+
+    solve_params = json.loads(args.solve_params) if args.solve_params else {}
+    summary = mesh_convergence(Path(args.scene), Path(args.out), args.configuration, args.preset, args.ratio,
+                               args.base_cell, solve_params)
+    print("\n".join(summary_lines(summary)))
+    print(f"-> {Path(args.out) / 'mesh_convergence.json'}")
+    return 0
+
+
 def register(commands) -> None:
     from roomflow.core.foam import TURBULENCE_MODELS
 
-    parser = commands.add_parser("validate", help="CFD validation: IEA Annex 20, turbulence-model sensitivity")
+    parser = commands.add_parser("validate", help="CFD validation: IEA Annex 20, turbulence-model sensitivity, mesh GCI")
     which = parser.add_subparsers(dest="validation", required=True)
     annex = which.add_parser("annex20", help="IEA Annex 20 2D room: refinement series against the measurement")
     annex.add_argument("--out", required=True, help="output folder (CSV profiles, plots, summary.json/html)")
@@ -68,3 +79,16 @@ def register(commands) -> None:
     turb.add_argument("--iterations", type=int, default=None, help="SIMPLE iterations per model")
     turb.add_argument("--solve-params", default=None, help="extra solve params as JSON")
     turb.set_defaults(func=cmd_turbulence)
+    mesh = which.add_parser("mesh", help="Roache GCI of t50, mean age and ACE on three refined meshes of a scene")
+    mesh.add_argument("--scene", required=True, help="scene.json")
+    mesh.add_argument("--out", required=True, help="output folder (mesh_convergence.json, metrics.json, report.html)")
+    mesh.add_argument("--configuration", default="empty")
+    mesh.add_argument("--preset", choices=["default", "coarse"], default="coarse", help="mesh preset (levels kept)")
+    mesh.add_argument("--ratio", type=float, default=1.45, help="base-cell refinement ratio between meshes (>= 1.3)")
+    mesh.add_argument("--base-cell", type=float, default=None, help="coarsest base cell, m (default: the preset's)")
+    mesh.add_argument("--solve-params", default=None, help="extra solve params as JSON")
+    mesh.set_defaults(func=cmd_mesh)
+    # `roomflow export` rides on this entry point (no new entry point needs a reinstall of the metadata)
+    from roomflow.solve.export import register_export
+
+    register_export(commands)

@@ -9,9 +9,11 @@ Results layout (the metrics stage reads it; see :func:`solve_case`): ``case_info
 from __future__ import annotations
 
 import csv
+import gzip
 import json
 import logging
 import math
+import re
 import shutil
 import time
 from pathlib import Path
@@ -165,6 +167,23 @@ def _slices(case_dir: Path, time_name: str, info: CaseInfo, height: float, logs:
     return {"slice_horizontal.csv": horizontal, "slice_vertical.csv": vertical}
 
 
+FIELDS_SAVED = ("U", "p", "nut", "k", "epsilon", "omega")
+
+
+def _save_fields(folder: Path, time_dir: Path, age_dir: Path | None = None) -> None:
+    """The solved steady fields (and the age of air) gzipped into ``folder`` (OpenFOAM and ParaView
+    read ``U.gz`` as ``U``), for ``roomflow export``; ``folder/time`` names the steady time."""
+    folder.mkdir(parents=True, exist_ok=True)
+    sources = [time_dir / name for name in FIELDS_SAVED if (time_dir / name).exists()]
+    if age_dir is not None:
+        latest = _latest_time(age_dir)
+        sources.append(age_dir / latest / "age")
+    for source in sources:
+        text = re.sub(r'location\s+"[^"]*";', f'location    "{time_dir.name}";', source.read_text(), count=1)
+        (folder / f"{source.name}.gz").write_bytes(gzip.compress(text.encode(), compresslevel=6, mtime=0))
+    (folder / "time").write_text(time_dir.name)
+
+
 def _write_csv(path: Path, header: list[str], rows) -> None:
     with open(path, "w", newline="") as handle:
         writer = csv.writer(handle)
@@ -257,6 +276,7 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     for name, rows in _slices(steady, steady_time, info, params.slice_height_m, logs,
                               age["cells"] if age is not None else None).items():
         _write_csv(results_dir / name, columns, rows.tolist())
+    _save_fields(results_dir / "fields", steady / steady_time, age_dir=(work_dir / "age") if age is not None else None)
     results_seconds = time.perf_counter() - started
     walls.update(simple=simple_log.wall_seconds, scalar=scalar_log.wall_seconds,
                  age=age_log.wall_seconds if age_log is not None else 0.0,

@@ -9,9 +9,10 @@ from roomflow.solve.solve_case import SolveParams
 from roomflow.core.stages import StageContext, stage
 
 
-@stage("solve", version="2", params=SolveParams, inputs={"case": "meshed case folder from the mesh stage"},
+@stage("solve", version="3", params=SolveParams, inputs={"case": "meshed case folder from the mesh stage"},
        outputs={"results": "folder: case_info.json, probes.csv, volume_average.csv, outlet_flux.csv, "
-                           "slice_horizontal.csv, slice_vertical.csv, residuals.csv, logs/"},
+                           "slice_horizontal.csv, slice_vertical.csv (x y z Ux Uy Uz age_s), residuals.csv, "
+                           "fields/ (solved U p nut k epsilon age, gzipped), logs/"},
        resources="mpi")
 def solve_stage(ctx: StageContext, params: SolveParams) -> dict[str, Path]:
     """simpleFoam (k-epsilon, SIMPLEC) then the passive scalar C on the frozen flow."""
