@@ -70,3 +70,15 @@ def test_s3_tree_members_and_record_names_cannot_escape(s3_store_url, tmp_path):
     assert not (tmp_path / "escaped.txt").exists() and not (tmp_path / "a").exists()
     with pytest.raises(InputError, match="record name"):
         store.put_record("../outside.json", b"{}")
+
+
+def test_an_s3_cache_hit_is_checked_without_downloading(s3_store_url, monkeypatch):
+    store = open_store(s3_store_url)
+    ref = store.put_bytes(b"x" * 1000, name="big.bin")
+    monkeypatch.setattr(store, "_open_key", lambda key: pytest.fail("verify downloaded the object"))
+    store.verify(ref)  # stat only
+    monkeypatch.undo()
+    store.client.put_object(store.bucket, store._full(object_key(ref.sha256)), io.BytesIO(b"short"), 5)
+    with pytest.raises(CorruptObject, match="size 5 B, not 1000 B"):
+        store.verify(ref)
+    assert not store.exists(ref)

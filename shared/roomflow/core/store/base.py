@@ -155,8 +155,8 @@ class ArtifactStore(ABC):
             where = self._quarantine_key(key)
         except (OSError, StoreError) as error:
             where = f"(not quarantined: {error})"
-        return CorruptObject(f"artifact store {self.url}: object {key} was modified (its bytes hash to "
-                             f"{actual[:12]}...): moved to {where}",
+        found = actual if " " in actual else f"its bytes hash to {actual[:12]}..."
+        return CorruptObject(f"artifact store {self.url}: object {key} was modified ({found}): moved to {where}",
                              hint="run again: the stage that produced it re-runs (never edit files inside the "
                                   "store; edit the copies in your output folder)")
 

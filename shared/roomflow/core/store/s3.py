@@ -169,6 +169,27 @@ class S3Store(ArtifactStore):
         key = safe_relative(key, "store key")
         return f"{self.prefix}/{key}" if self.prefix else key
 
+    def verify(self, ref) -> None:
+        """Cache-hit check without downloading: every object (tree members too) exists at its size.
+
+        S3 objects are never handed out as links a user could edit, and S3 checks its own
+        bytes; a full SHA-256 check happens whenever an object is materialised or read.
+        """
+        from minio.error import S3Error
+
+        from roomflow.core.store.base import object_key
+
+        for member in (self.tree_members(ref).values() if ref.is_tree else [ref]):
+            key = object_key(member.sha256)
+            try:
+                size = self.client.stat_object(self.bucket, self._full(key)).size
+            except S3Error as error:
+                raise self._translate(error, key) from None
+            except Exception as error:  # noqa: BLE001
+                raise self._translate(error, key) from None
+            if size != member.size:
+                raise self._corrupt(key, f"size {size} B, not {member.size} B")
+
     # --- primitives ---------------------------------------------------------------------
     def _has_key(self, key: str) -> bool:
         from minio.error import S3Error
