@@ -88,6 +88,9 @@ def test_record_names_stay_inside_the_store(tmp_path, name):
     with pytest.raises(InputError, match="record name"):
         store.get_record(name)
     assert not (tmp_path / "escaped.json").exists() and not (tmp_path / "deep" / "escaped.json").exists()
+    if name:
+        with pytest.raises(InputError, match="record prefix"):
+            store.list_records(name)
 
 
 def _cloud_file(path: Path) -> Path:

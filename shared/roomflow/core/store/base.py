@@ -301,6 +301,8 @@ class ArtifactStore(ABC):
             return None
 
     def list_records(self, prefix: str = "") -> list[str]:
+        if prefix and (problem := path_problem(prefix)) is not None:
+            raise InputError(f"record prefix {prefix!r} {problem}", hint="give a folder of records, e.g. 'runs/'")
         return [key.removeprefix("records/") for key in self._list_keys(f"records/{prefix}")]
 
     def list_objects(self) -> list[str]:
