@@ -34,8 +34,17 @@ const app = {
 };
 
 const viewport = new Viewport($("canvas"), () => {
-  if (app.firstFrameMs === null && app.state) { viewport.finish(); app.firstFrameMs = performance.now(); }
-  if (app.cloudPending) { viewport.finish(); app.cloudPending = false; app.cloudFrameMs = performance.now(); }
+  if (app.firstFrameMs === null && app.state) {
+    viewport.finish();
+    app.firstFrameMs = performance.now();
+    performance.mark("roomflow:first-frame");
+  }
+  if (app.cloudPending) {
+    viewport.finish();
+    app.cloudPending = false;
+    app.cloudFrameMs = performance.now();
+    performance.mark("roomflow:cloud-frame");
+  }
 });
 
 // -- banner and status -----------------------------------------------------------------------
@@ -546,6 +555,7 @@ async function start() {
   if (sceneResponse.status === 401) { banner("The token was refused: open the URL that `roomflow edit` printed for this server.", [], true); return; }
   const { scene: loaded, revision } = await sceneResponse.json();
   const { templates } = await assetsResponse.json();
+  performance.mark("roomflow:scene-received");
   viewport.setTemplates(templates);
   app.templates = Object.fromEntries(templates.map((t) => [t.id, t]));
   app.state = new M.EditState(loaded, revision);
@@ -554,13 +564,16 @@ async function start() {
   viewport.drawShell(loaded);
   viewport.frameRoom(loaded.shell);
   refresh();
+  performance.mark("roomflow:scene-built");
   renderResults();
   loadHistory();
   const cloudResponse = await cloudRequest;
   if (cloudResponse.ok) {
     const count = Number(cloudResponse.headers.get("x-point-count") || 0);
     const buffer = await cloudResponse.arrayBuffer();
+    performance.mark("roomflow:cloud-received");
     app.cloudPoints = count;
+    if (count > 1_000_000) $("point-size").value = "1"; // dense clouds: 1 px points draw faster and read as surfaces
     viewport.setCloud(buffer, count, Number($("point-size").value), app.state.scene.shell.size[2]);
     viewport.setCeilingVisible($("show-ceiling").checked);
     app.cloudPending = count > 0;

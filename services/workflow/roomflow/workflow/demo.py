@@ -69,4 +69,5 @@ def run_demo(args: argparse.Namespace) -> int:
     _, summary = run_capture(capture, out, demo_config())
     print_summary(summary)
     print(f"demo finished in {time.monotonic() - started:.0f} s")
+    print(f"check and edit the scene in the browser: roomflow edit {out}")
     return 0

@@ -217,6 +217,10 @@ def render_html(document: dict[str, Any], found: dict[str, Any]) -> str:
         parts.append(f"<p class='bad'>{html.escape(failure)}</p>")
     if found.get("cfd_report"):
         parts.append(f"<p><a href='{found['cfd_report']}'>detailed CFD report</a></p>")
+    parts.append("<h2>Check and edit the scene</h2><p>Fix the reconstruction and try what-if layouts (occupancy, "
+                 f"standing people) in the browser editor, then simulate them: <code>roomflow edit "
+                 f"{html.escape(summary['out'])}</code> prints a local link to open (with its access token). "
+                 "It edits <a href='scene.json'>scene.json</a> and keeps every saved revision.</p>")
     parts.append("<h2>Pictures</h2>")
     for path, caption in found["pictures"]:
         parts.append(f"<figure><img src='{html.escape(path)}' alt='{html.escape(caption)}'><figcaption>{html.escape(caption)}</figcaption></figure>")
