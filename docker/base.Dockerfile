@@ -1,6 +1,8 @@
-# roomflow base image: Python 3.11, the roomflow package and its CPU dependencies
-# (numpy, scipy, open3d, pycolmap, OpenCV, trimesh, onnxruntime, nats-py, minio, prometheus-client).
-# CPU stage images (sfm, lift, instance, fit, mesh, metrics) build FROM this one.
+# roomflow base image: Python 3.11 and the roomflow core only (`pip install .`, no extra): pydantic,
+# numpy, scipy, pyyaml, tqdm, nats-py, minio, prometheus-client, OpenCV (headless), trimesh,
+# manifold3d, rtree, networkx, packaging. It serves the stages without an extra (ingest, evaluate,
+# the builtins); the CPU stage images (sfm, lift, instance, fit, metrics, synth) build FROM it and
+# add their own extra only. The sources stay in /opt/roomflow for them.
 # Build from the repository root:  docker build -f docker/base.Dockerfile -t roomflow/base:latest .
 FROM python:3.11-slim-bookworm
 
@@ -9,7 +11,7 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1
 
-# libusb/libgl/libgomp: open3d and OpenCV runtime libraries; ffmpeg: video decoding (ingest)
+# libusb/libgl/libgomp: runtime libraries of OpenCV and of the stage images' open3d; ffmpeg: video decoding (ingest)
 RUN apt-get update \
  && apt-get install -y --no-install-recommends libusb-1.0-0 libgl1 libglib2.0-0 libgomp1 ffmpeg tini \
  && rm -rf /var/lib/apt/lists/*

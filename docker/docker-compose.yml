@@ -1,6 +1,7 @@
 # roomflow on one machine: NATS (JetStream), MinIO (S3) and one worker per stage.
 #
-# Build the images first, in order (base -> CPU stages; solve -> mesh): docker/build-images.sh
+# Build the images first, in order (base -> CPU stages; foam -> mesh, solve): docker/build-images.sh
+# Each stage image holds the core plus its own stage's extra only (docker/*.Dockerfile).
 #   docker compose -f docker/docker-compose.yml --profile pipeline up -d    # every stage worker
 #   docker compose -f docker/docker-compose.yml --profile stubbed up -d     # builtin test stages only
 # then submit from the host with roomflow.core.bus.client.BusExecutor(
@@ -153,7 +154,7 @@ services:
       context: ..
       dockerfile: docker/mesh.Dockerfile
       args:
-        FOAM_IMAGE: roomflow/solve:latest
+        FOAM_IMAGE: roomflow/foam:latest
     profiles: ["pipeline"]
     command: ["worker", "mesh", "--nats", "nats://nats:4222", "--store", "s3+http://minio:9000/roomflow", "--metrics-port", "9100", "--heartbeat", "30", "--ack-wait", "600"]
     shm_size: 2gb                 # MPI shared-memory transport
@@ -164,6 +165,8 @@ services:
     build:
       context: ..
       dockerfile: docker/solve.Dockerfile
+      args:
+        FOAM_IMAGE: roomflow/foam:latest
     profiles: ["pipeline"]
     command: ["worker", "solve", "--nats", "nats://nats:4222", "--store", "s3+http://minio:9000/roomflow", "--metrics-port", "9100", "--heartbeat", "30", "--ack-wait", "600", "--max-deliver", "3"]
     shm_size: 2gb                 # MPI shared-memory transport
@@ -181,10 +184,12 @@ services:
 
   synth-worker:                 # synthetic captures with known truth (renders on CPU)
     <<: *worker
-    image: roomflow/base:latest
+    image: roomflow/synth:latest
     build:
       context: ..
-      dockerfile: docker/base.Dockerfile
+      dockerfile: docker/synth.Dockerfile
+      args:
+        BASE_IMAGE: roomflow/base:latest
     profiles: ["pipeline"]
     command: ["worker", "synth", "--nats", "nats://nats:4222", "--store", "s3+http://minio:9000/roomflow", "--metrics-port", "9100"]
 

@@ -40,8 +40,9 @@ COPY pyproject.toml README.md ./
 COPY shared/ shared/
 COPY services/ services/
 COPY proto/ proto/
-RUN pip install --upgrade pip setuptools wheel && pip install . \
- && roomflow stages | grep -q "^nerf\b" && command -v ns-train && command -v ns-export
+# roomflow: the core plus the nerf extra only (open3d)
+RUN pip install --upgrade pip setuptools wheel && pip install ".[nerf]" \
+ && roomflow stages | grep -q "^nerf  (v" && command -v ns-train && command -v ns-export
 
 RUN useradd --create-home --uid 1000 roomflow && mkdir -p /work && chown roomflow /work
 USER roomflow

@@ -28,9 +28,10 @@ COPY pyproject.toml README.md ./
 COPY shared/ shared/
 COPY services/ services/
 COPY proto/ proto/
-# roomflow pulls the CPU onnxruntime; swap in the CUDA build (same import name)
-RUN pip install . && pip uninstall -y onnxruntime && pip install onnxruntime-gpu \
- && roomflow stages | grep -q "^segment\b" \
+# roomflow: the core plus the segment extra only, whose CPU onnxruntime is swapped for the CUDA
+# build (same import name)
+RUN pip install ".[segment]" && pip uninstall -y onnxruntime && pip install onnxruntime-gpu \
+ && roomflow stages | grep -q "^segment  (v" \
  && python -c "from roomflow.segment.sam3_backend import find_bpe; print('bpe:', find_bpe())"
 
 RUN useradd --create-home --uid 1000 roomflow && mkdir -p /work /models && chown roomflow /work

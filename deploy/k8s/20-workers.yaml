@@ -964,7 +964,7 @@ spec:
         roomflow.io/pool: cpu
       containers:
       - name: worker
-        image: roomflow/base:0.1.0
+        image: roomflow/synth:0.1.0
         imagePullPolicy: IfNotPresent
         args:
         - worker

@@ -13,7 +13,7 @@ from roomflow.core.stages import get_stage, stage_entry_points
 
 DOCKER = Path(__file__).resolve().parents[2] / "docker"
 ROOT = DOCKER.parent
-SERVICE_IMAGES = ["base", "sfm", "nerf", "segment", "lift", "instance", "fit", "mesh", "solve", "metrics"]
+SERVICE_IMAGES = ["base", "foam", "sfm", "nerf", "segment", "lift", "instance", "fit", "mesh", "solve", "metrics", "synth"]
 BUILTIN = {"samplecloud", "voxeldown", "cloudstats"}
 
 
@@ -103,9 +103,9 @@ def test_one_dockerfile_per_service_on_the_right_base():
     first_from = {image: re.search(r"^FROM (\S+)", (DOCKER / f"{image}.Dockerfile").read_text(), re.M).group(1)
                   for image in SERVICE_IMAGES}
     assert first_from["nerf"].startswith("nvidia/cuda:") and first_from["segment"].startswith("nvidia/cuda:")
-    assert first_from["solve"].startswith("debian:bookworm")
-    solve = (DOCKER / "solve.Dockerfile").read_text()
-    assert "openfoam" in solve and "openmpi-bin" in solve
-    for image in ["sfm", "lift", "instance", "fit", "metrics"]:
+    assert first_from["foam"].startswith("debian:bookworm")
+    foam = (DOCKER / "foam.Dockerfile").read_text()
+    assert "openfoam" in foam and "openmpi-bin" in foam
+    for image in ["sfm", "lift", "instance", "fit", "metrics", "synth"]:
         assert first_from[image] == "${BASE_IMAGE}"
-    assert first_from["mesh"] == "${FOAM_IMAGE}"
+    assert first_from["mesh"] == first_from["solve"] == "${FOAM_IMAGE}"
