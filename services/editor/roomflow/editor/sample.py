@@ -73,7 +73,7 @@ def sample_cloud(scene: Scene, points: int, seed: int = 0) -> np.ndarray:
         xyz = rng.random((count, 3)) * np.array([lx, ly, h])
         xyz[:, axis] = value
         xyz_parts.append(xyz)
-        rgb_parts.append(np.clip(np.array(colour) + rng.normal(0, 8, (count, 3)), 0, 255))
+        rgb_parts.append(np.clip(np.array(colour) + rng.normal(0, 4, (count, 3)), 0, 255))
     xyz = np.concatenate(xyz_parts).astype(np.float32)
     rgb = np.concatenate(rgb_parts).astype(np.uint8)
     order = rng.permutation(len(xyz))
