@@ -51,3 +51,11 @@ def s3_store_url(s3_server, s3_credentials) -> str:
     bucket = f"rf-{uuid.uuid4().hex[:12]}"
     servers.make_bucket(s3_server.extra["endpoint"], bucket)
     return f"s3+http://{s3_server.extra['endpoint']}/{bucket}"
+
+
+@pytest.fixture()
+def own_nats(tmp_path):
+    """A nats-server of this test alone (fresh streams, consumers and KV buckets)."""
+    process = servers.start_nats(tmp_path / "own-nats")
+    yield process
+    process.stop()

@@ -216,7 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    quiet = logging.INFO if args.command == "worker" else logging.WARNING  # workers log each job
+    quiet = logging.INFO if args.command in {"worker", "orchestrator"} else logging.WARNING  # workers log each job
     logging.basicConfig(level=logging.DEBUG if args.verbose else quiet,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:

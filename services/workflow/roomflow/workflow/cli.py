@@ -18,6 +18,10 @@ def register(commands) -> None:
     parser.add_argument("--config", help="run config (JSON or YAML: backends, params per stage, configurations)")
     parser.add_argument("--configuration", action="append", dest="configurations", metavar="NAME",
                         help="scene configuration to simulate (repeatable; default: empty and chairs+tables)")
+    parser.add_argument("--bus", metavar="NATS_URL",
+                        help="run every stage on the workers behind this NATS server (needs --store)")
+    parser.add_argument("--store", metavar="URL",
+                        help="artifact store shared with the workers (s3+http://HOST:PORT/BUCKET or a folder)")
     parser.set_defaults(func=cmd_run)
     from roomflow.workflow.whatif import register_whatif
 
@@ -31,6 +35,24 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = load_run_config(Path(args.config) if args.config else None, args.backend, args.until)
     if args.configurations:
         config.configurations = args.configurations
-    _, summary = run_capture(Path(args.capture), Path(args.out), config)
+    if args.bus and not args.store:
+        from roomflow.core.errors import InputError
+
+        raise InputError("--bus needs --store: the workers read and write artifacts there",
+                         hint="add --store s3+http://HOST:PORT/BUCKET (the store the workers were started with)")
+    store = executor = None
+    if args.store:
+        from roomflow.core.store import open_store
+
+        store = open_store(args.store)
+    if args.bus:
+        from roomflow.core.bus.client import BusExecutor
+
+        executor = BusExecutor(args.bus)
+    try:
+        _, summary = run_capture(Path(args.capture), Path(args.out), config, executor=executor, store=store)
+    finally:
+        if executor is not None:
+            executor.close()
     print_summary(summary)
     return 0

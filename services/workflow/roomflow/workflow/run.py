@@ -22,6 +22,7 @@ from roomflow.core.contracts.capture import VIDEO_SUFFIXES
 from roomflow.workflow.config import RunConfig
 from roomflow.workflow.steps import build_pipeline
 from roomflow.core.runner import LocalExecutor, RunManifest, StageFailed, Step, run_pipeline
+from roomflow.core.store.base import ArtifactStore
 from roomflow.core.store.folder import FolderStore
 
 log = logging.getLogger("roomflow.workflow")
@@ -74,12 +75,17 @@ def _print_step(step: Step, result) -> None:
     print(f"  {step.id:<24} {status}", flush=True)
 
 
-def run_capture(capture: Path, out: Path, config: RunConfig, executor=None) -> tuple[RunManifest | None, RunSummary]:
-    """Run the pipeline on a capture and write the report; raises RoomflowError at the first failed stage."""
+def run_capture(capture: Path, out: Path, config: RunConfig, executor=None,
+                store: ArtifactStore | None = None) -> tuple[RunManifest | None, RunSummary]:
+    """Run the pipeline on a capture and write the report; raises RoomflowError at the first failed stage.
+
+    ``store`` defaults to a folder store under OUT/store; with ``roomflow run --bus --store`` it is
+    the workers' shared store and ``executor`` a BusExecutor (same steps, same cache keys).
+    """
     started = time.monotonic()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    store = FolderStore(out / "store")
+    store = store if store is not None else FolderStore(out / "store")
     folder = stage_capture(capture, out / ".capture-staging")
     capture_ref = store.put_tree(folder, name="capture")
     given: dict[str, ArtifactRef] = {"capture": capture_ref}
