@@ -40,3 +40,31 @@ def test_row_of_touching_chairs_is_split_into_one_per_chair():
     centres = sorted(f.footprint.centre[0] for f in kept)
     np.testing.assert_allclose(centres, xs, atol=0.04)
     assert all("split" in f.flags for f in kept)
+
+
+def _table_points(x: float, y: float, length: float, yaw: float, seed: int) -> np.ndarray:
+    from roomflow.core.contracts.scene import ProceduralTable
+
+    table = ProceduralTable(top_length=length, top_width=0.7, height=0.74)
+    obj = SceneObject(id="t", category="table", procedural=table, pose=Pose(position=(x, y, 0.0), yaw_deg=yaw),
+                      size=(length, 0.7, 0.74))
+    cameras = np.array([[x + 2, y + 2, 1.5], [x - 2, y - 2, 1.5], [x + 2, y - 2, 1.5]])
+    points, _ = sample_visible(assets.object_mesh(obj), Corruption(), cameras, np.random.default_rng(seed))
+    return points
+
+
+def test_a_long_table_stays_whole_and_tables_end_to_end_split_at_the_gap_in_their_tops():
+    """Tables are split only where the top has a gap: a 1.9 m table (1.6 x a 1.2 m nominal) is one table
+    (k-means cut it in two), two 1.1 m tables 6 cm apart joined by floor bleed are two."""
+    nominal = NominalSize.from_extents((1.2, 0.6, 0.75))
+    long_table = _fragment(_table_points(2.0, 2.0, 1.9, 45.0, 0))
+    assert classify(long_table, nominal) is SizeClass.OVERSIZED
+    assert len(size_filter([long_table], nominal)[0]) == 2  # the count-based split
+    kept, _ = size_filter([long_table], nominal, split_rule="top-gaps")
+    assert len(kept) == 1 and len(kept[0]) == len(long_table)
+    bleed = np.column_stack([np.linspace(1.0, 3.4, 200), np.full(200, 1.0), np.full(200, 0.01)])
+    pair = merge([_fragment(_table_points(1.55, 1.0, 1.1, 0.0, 1)), _fragment(_table_points(2.71, 1.0, 1.1, 0.0, 2)),
+                  _fragment(bleed)])
+    kept, _ = size_filter([pair], nominal, split_rule="top-gaps")
+    tops = sorted((f.points[f.points[:, 2] > 0.7, 0].min(), f.points[f.points[:, 2] > 0.7, 0].max()) for f in kept)
+    assert len(kept) == 2 and tops[0][1] < 2.13 < tops[1][0]  # the cut lies in the 2.10..2.16 m gap

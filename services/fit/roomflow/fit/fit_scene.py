@@ -15,6 +15,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -60,6 +61,10 @@ class FitParams(StageParams):
     undersized_ratio: float = Field(default=0.5, gt=0, lt=1, description="below this x nominal: false positive")
     oversize_ratio: float = Field(default=1.5, gt=1, description=">= this x nominal along an axis: split")
     min_points: int = Field(default=30, ge=1, description="fewer points: false positive")
+    split_rule: dict[str, Literal["kmeans", "top-gaps"]] = Field(default={"chair": "kmeans", "table": "top-gaps"},
+                                                                 description=(
+        "per category, how an oversized fragment is split: kmeans into nominal-size segments, or top-gaps "
+        "only where the top has a gap (tables come 0.7-2 m long; two tables end to end leave a gap)"))
     thin_ratio: dict[str, float] = Field(default={"chair": 0.0, "table": 0.3},
                                          description="per category: footprint short side under this x nominal is "
                                                      "no object (0 for chairs: a lone backrest above a table is one)")
@@ -166,7 +171,8 @@ def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, mer
         healed, merged_pairs = merge_tier_duplicates(healed, nominal, lambda x, y: shell.floor_height_at(x, y),
                                                      params.duplicate_max_gap_m)
     kept, dropped = size_filter(healed, nominal, params.undersized_ratio, params.oversize_ratio, params.min_points,
-                                thin_ratio=params.thin_ratio.get(instances.category, 0.3))
+                                thin_ratio=params.thin_ratio.get(instances.category, 0.3),
+                                split_rule=params.split_rule.get(instances.category, "kmeans"))
     ratio = params.min_top_ratio.get(instances.category, 0.0)
     standing = [f for f in kept if _top_above_floor(f, shell, instances.category) >= ratio * nominal.height]
     flat = len(kept) - len(standing)

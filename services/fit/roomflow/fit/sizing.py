@@ -83,10 +83,43 @@ def split_along_long_axis(fragment: Fragment, k: int) -> list[Fragment]:
     return segments
 
 
+def split_at_top_gaps(fragment: Fragment, min_gap_m: float = 0.04, bin_m: float = 0.01,
+                      band_m: float = 0.02) -> list[Fragment]:
+    """A table fragment cut where its top has a gap along the long axis (no top point in a run of at
+    least ``min_gap_m``): two tables end to end; one long table has no gap and stays whole. The top is
+    the points within ``band_m`` of the highest dense level (roomflow.fit.table_fit.top_height)."""
+    from roomflow.fit.table_fit import top_height  # table_fit -> chair_fit -> sizing: import here
+
+    points = fragment.points
+    top = np.abs(points[:, 2] - top_height(points, float(points[:, 2].min()))) <= band_m
+    axis = np.asarray(fragment.footprint.long_axis)
+    coordinate = points[:, :2] @ axis
+    if top.sum() < 10:
+        return [fragment]
+    low = coordinate[top].min()
+    occupied = np.bincount(((coordinate[top] - low) / bin_m).astype(int))
+    empty = np.r_[occupied == 0, False]
+    cuts, run_start = [], None
+    for index, is_empty in enumerate(empty):
+        if is_empty and run_start is None:
+            run_start = index
+        elif not is_empty and run_start is not None:
+            if (index - run_start) * bin_m >= min_gap_m:
+                cuts.append(low + (run_start + index) / 2 * bin_m)
+            run_start = None
+    if not cuts:
+        return [fragment]
+    labels = np.searchsorted(np.asarray(cuts), coordinate)
+    return [Fragment(points[labels == k], fragment.colors[labels == k], list(fragment.instance_ids),
+                     sorted(set(fragment.flags) | {"split"})) for k in range(len(cuts) + 1) if (labels == k).any()]
+
+
 def size_filter(fragments: list[Fragment], nominal: NominalSize, undersized_ratio: float = 0.5,
-                oversize_ratio: float = 1.5, min_points: int = 30, max_depth: int = 3, thin_ratio: float = 0.3
-                ) -> tuple[list[Fragment], list[Fragment]]:
-    """(kept single-object fragments, dropped undersized ones); oversized ones are split recursively."""
+                oversize_ratio: float = 1.5, min_points: int = 30, max_depth: int = 3, thin_ratio: float = 0.3,
+                split_rule: str = "kmeans") -> tuple[list[Fragment], list[Fragment]]:
+    """(kept single-object fragments, dropped undersized ones); oversized ones are split recursively:
+    ``kmeans`` into the count of nominal objects along the long axis (chairs in a fused row), or
+    ``top-gaps`` only where the top has a gap (tables: a 2 m table is one table, whatever the nominal)."""
     kept: list[Fragment] = []
     dropped: list[Fragment] = []
     pending = [(f, 0) for f in fragments]
@@ -95,6 +128,12 @@ def size_filter(fragments: list[Fragment], nominal: NominalSize, undersized_rati
         size_class = classify(fragment, nominal, undersized_ratio, oversize_ratio, min_points, thin_ratio)
         if size_class is SizeClass.UNDERSIZED:
             dropped.append(fragment)
+        elif size_class is SizeClass.OVERSIZED and depth < max_depth and split_rule == "top-gaps":
+            segments = split_at_top_gaps(fragment)
+            if len(segments) == 1:
+                kept.append(fragment)
+            else:
+                pending.extend((s, depth + 1) for s in segments)
         elif size_class is SizeClass.OVERSIZED and depth < max_depth:
             pending.extend((s, depth + 1) for s in split_along_long_axis(fragment, segment_count(fragment, nominal)))
         else:
