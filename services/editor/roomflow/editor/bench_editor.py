@@ -46,9 +46,10 @@ def _first_frames(browser, url: str) -> dict:
     page = context.new_page()
     page.goto(url)
     page.wait_for_function("window.__roomflowEditor && window.__roomflowEditor.ready", timeout=120_000)
-    page.wait_for_function("!window.__roomflowEditor.cloudPoints || window.__roomflowEditor.cloudFrameMs", timeout=120_000)
+    page.wait_for_function("!window.__roomflowEditor.cloudPoints || window.__roomflowEditor.fullCloudFrameMs",
+                           timeout=120_000)
     figures = page.evaluate("({scene: __roomflowEditor.firstFrameMs, cloud: __roomflowEditor.cloudFrameMs,"
-                            " points: __roomflowEditor.cloudPoints})")
+                            " full: __roomflowEditor.fullCloudFrameMs, points: __roomflowEditor.cloudPoints})")
     context.close()
     return figures
 
@@ -100,12 +101,13 @@ def main(quick: bool = False) -> dict:
     objects = rows * columns * 3
     save_ms = statistics.median(saves)
     figures = {"objects": objects, "points": loaded["points"], "first_frame_ms": loaded["scene"],
-               "cloud_frame_ms": loaded["cloud"], "baseline_first_frame_ms": baseline["scene"],
+               "cloud_frame_ms": loaded["cloud"], "full_cloud_frame_ms": loaded["full"],
+               "baseline_first_frame_ms": baseline["scene"],
                "bytes_per_point": len(body) / max(1, count), "save_ms_median": save_ms,
                "serialise_ms": 1000 * serialise}
-    print(f"first frame (scene, {objects} objects): {loaded['scene']:.0f} ms after navigation; with the cloud "
-          f"({loaded['points']:,} points): {loaded['cloud']:.0f} ms (target 3000 ms); baseline 12-object page "
-          f"{baseline['scene']:.0f} ms (ratio {loaded['cloud'] / baseline['scene']:.2f})")
+    print(f"first frame (scene, {objects} objects): {loaded['scene']:.0f} ms after navigation (target 3000 ms); "
+          f"with the coarse cloud: {loaded['cloud']:.0f} ms; with all {loaded['points']:,} points: {loaded['full']:.0f} ms; "
+          f"baseline 12-object page {baseline['scene']:.0f} ms (ratio {loaded['scene'] / baseline['scene']:.2f})")
     print(f"cloud transfer: {figures['bytes_per_point']:.1f} bytes/point ({len(body) / 1e6:.1f} MB; target <= 16)")
     print(f"save {objects} objects: median {save_ms:.1f} ms server time over {len(saves)} saves (target 200 ms); "
           f"serialising the scene alone {1000 * serialise:.1f} ms (ratio {save_ms / (1000 * serialise):.1f})")

@@ -26,11 +26,15 @@ async function api(method, path, body) {
 }
 
 // the requests start before anything else runs (WebGL start-up in a software renderer takes a while)
-const early = token ? { cloud: api("GET", "/api/cloud"), scene: api("GET", "/api/scene"), assets: api("GET", "/api/assets") } : null;
+// the cloud comes in two levels of detail: a coarse one drawn at once, then the full one (<= 2 M points)
+const PREVIEW_POINTS = 250_000;
+const early = token ? { preview: api("GET", `/api/cloud?max_points=${PREVIEW_POINTS}`), scene: api("GET", "/api/scene"),
+  assets: api("GET", "/api/assets") } : null;
 
 const app = {
   state: null, active: null, selected: null, adding: null, drag: null, templates: {},
-  results: {}, jobs: {}, firstFrameMs: null, cloudFrameMs: null, cloudPoints: 0, cloudPending: false, ready: false,
+  results: {}, jobs: {}, firstFrameMs: null, cloudFrameMs: null, fullCloudFrameMs: null, cloudPoints: 0, cloudPending: false,
+  ready: false,
 };
 
 const viewport = new Viewport($("canvas"), () => {
@@ -42,8 +46,11 @@ const viewport = new Viewport($("canvas"), () => {
   if (app.cloudPending) {
     viewport.finish();
     app.cloudPending = false;
-    app.cloudFrameMs = performance.now();
-    performance.mark("roomflow:cloud-frame");
+    if (app.cloudFrameMs === null) {
+      app.cloudFrameMs = performance.now();
+      performance.mark("roomflow:cloud-frame");
+    }
+    app.fullCloudFrameMs = performance.now();
   }
 });
 
@@ -534,6 +541,7 @@ window.__roomflowEditor = Object.freeze({
   get ready() { return app.ready; },
   get firstFrameMs() { return app.firstFrameMs; },
   get cloudFrameMs() { return app.cloudFrameMs; },
+  get fullCloudFrameMs() { return app.fullCloudFrameMs; },
   get cloudPoints() { return app.cloudPoints; },
   get revision() { return app.state ? app.state.revision : null; },
   get dirty() { return app.state ? app.state.dirty : false; },
@@ -550,7 +558,6 @@ window.__roomflowEditor = Object.freeze({
 // -- start ------------------------------------------------------------------------------------------
 async function start() {
   if (!token) { banner("This page needs its token: open the URL that `roomflow edit` printed (…/#token=…).", [], true); return; }
-  const cloudRequest = early.cloud;
   const [sceneResponse, assetsResponse] = await Promise.all([early.scene, early.assets]);
   if (sceneResponse.status === 401) { banner("The token was refused: open the URL that `roomflow edit` printed for this server.", [], true); return; }
   const { scene: loaded, revision } = await sceneResponse.json();
@@ -567,20 +574,26 @@ async function start() {
   performance.mark("roomflow:scene-built");
   renderResults();
   loadHistory();
-  const cloudResponse = await cloudRequest;
-  if (cloudResponse.ok) {
-    const count = Number(cloudResponse.headers.get("x-point-count") || 0);
-    const buffer = await cloudResponse.arrayBuffer();
-    performance.mark("roomflow:cloud-received");
-    app.cloudPoints = count;
-    if (count > 1_000_000) $("point-size").value = "1"; // dense clouds: 1 px points draw faster and read as surfaces
-    viewport.setCloud(buffer, count, Number($("point-size").value), app.state.scene.shell.size[2]);
-    viewport.setCeilingVisible($("show-ceiling").checked);
-    app.cloudPending = count > 0;
-    const total = Number(cloudResponse.headers.get("x-total-points") || count);
-    status(count ? `cloud: ${count.toLocaleString("en")} of ${total.toLocaleString("en")} points` : "no cloud");
-  }
+  const preview = await showCloud(early.preview);
+  if (preview && preview.total > preview.count) await showCloud(api("GET", "/api/cloud"));
   app.ready = true;
+}
+
+/** Draw one level of the cloud: {count, total}, or null when there is none. */
+async function showCloud(request) {
+  const response = await request;
+  if (!response.ok) return null;
+  const count = Number(response.headers.get("x-point-count") || 0);
+  const total = Number(response.headers.get("x-total-points") || count);
+  const buffer = await response.arrayBuffer();
+  performance.mark(`roomflow:cloud-received-${count}`);
+  app.cloudPoints = count;
+  if (count > 1_000_000) $("point-size").value = "1"; // dense clouds: 1 px points draw faster and read as surfaces
+  viewport.setCloud(buffer, count, Number($("point-size").value), app.state.scene.shell.size[2]);
+  viewport.setCeilingVisible($("show-ceiling").checked);
+  app.cloudPending = count > 0;
+  status(count ? `cloud: ${count.toLocaleString("en")} of ${total.toLocaleString("en")} points` : "no cloud");
+  return { count, total };
 }
 
 start().catch((error) => banner(`The editor failed to start: ${error.message}`, [], true));

@@ -145,6 +145,7 @@ export class Viewport {
 
   // -- the cloud --------------------------------------------------------------------------
   setCloud(buffer, count, pointSize, ceilingHeight) {
+    for (const old of this.groups.cloud.children) { old.geometry.dispose(); old.material.dispose(); }
     this.groups.cloud.clear();
     if (!count) return;
     const positions = new Float32Array(buffer, 0, count * 3);
