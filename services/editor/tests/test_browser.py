@@ -42,6 +42,7 @@ def drag_on_floor(page, object_id: str, dx: float, dy: float) -> None:
     page.mouse.up()
 
 
+@pytest.mark.slow  # two pages in a software-rendered browser: ~40 s on 2 busy cores
 def test_qa_and_what_if_edits_then_save(served, chromium, open_editor, scene_dir: Path) -> None:
     original = Scene.model_validate_json((scene_dir / "scene.json").read_bytes())
     page = open_editor(chromium, served.url)

@@ -32,12 +32,13 @@ def tiny_scene() -> Scene:
         monitors=[MonitorPoint(id="m1", position=(0.5, 0.4, 1.1))]).with_default_configurations()
 
 
-@pytest.fixture
-def run_dir(tmp_path: Path) -> Path:
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
     """A run folder as `roomflow run` leaves it: scene.json, store/, manifest.json with the 'chairs' CFD done
     by the workflow's own step builder (the steps `roomflow run` and `roomflow whatif` run)."""
     from roomflow.workflow.steps import cfd_steps
 
+    tmp_path = tmp_path_factory.mktemp("run")
     scene_path = dump_model(tiny_scene(), tmp_path / "fit-scene.json")
     store = FolderStore(tmp_path / "store")
     scene_ref = store.put_file(scene_path)
