@@ -318,7 +318,7 @@ def scalar_fv_solution() -> dict[str, Any]:
     return {
         "solvers": solvers,
         "PIMPLE": {"momentumPredictor": "no", "nOuterCorrectors": 1, "nCorrectors": 0,
-                   "nNonOrthogonalCorrectors": 0},
+                   "nNonOrthogonalCorrectors": 0, "pRefCell": 0, "pRefValue": 0},  # p of a buoyant run needs a reference
     }
 
 

@@ -17,7 +17,7 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-from roomflow.core.contracts.case import CASE_INFO_NAME, CaseInfo, PatchInfo
+from roomflow.core.contracts.case import CASE_INFO_NAME, CaseInfo, OccupantInfo, PatchInfo
 from roomflow.core.contracts.scene import Scene
 from roomflow.core.errors import InputError
 from roomflow.mesh.checkmesh import MeshReport, parse_check_mesh
@@ -43,6 +43,7 @@ class MeshSettings(BaseModel):
     supply_box_level: int = Field(ge=0, description="level of the box under each supply diffuser")
     supply_box_bottom_z: float = Field(description="the supply boxes reach down to this z, metres")
     max_global_cells: int = Field(default=20_000_000, gt=0)
+    snap: bool = Field(default=True, description="snap to the surfaces (False: castellated stair-step hex cells)")
 
 
 PRESETS: dict[str, MeshSettings] = {
@@ -87,7 +88,7 @@ def _check_vents(scene: Scene, settings: MeshSettings) -> None:
 
 
 def _prepare_surfaces(scene: Scene, configuration: str, settings: MeshSettings, case_dir: Path
-                      ) -> tuple[list[str], list]:
+                      ) -> tuple[list[str], list, list[OccupantInfo]]:
     from roomflow.core.assets import scene_meshes
 
     raw = scene_meshes(scene, configuration)
@@ -103,7 +104,10 @@ def _prepare_surfaces(scene: Scene, configuration: str, settings: MeshSettings, 
         solids.append(tiers)
     for name, mesh in surfaces.items():
         write_stl(mesh, case_dir / "constant/triSurface" / f"{name}.stl", name)
-    return sorted(surfaces), solids
+    occupants = [OccupantInfo(id=o.id, posture=o.posture, lower=tuple(float(v) for v in meshes[o.id].bounds[0]),
+                              upper=tuple(float(v) for v in meshes[o.id].bounds[1]))
+                 for o in scene.occupants_in(configuration) if o.id in meshes]
+    return sorted(surfaces), solids, occupants
 
 
 def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_dir: Path,
@@ -129,7 +133,7 @@ def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_di
         return (logs / f"log.{name}").read_text()
 
     started = time.perf_counter()
-    surfaces, solids = _prepare_surfaces(scene, configuration, settings, case_dir)
+    surfaces, solids, occupants = _prepare_surfaces(scene, configuration, settings, case_dir)
     location = find_air_point(scene, solids, settings.base_cell_m)
     seconds["surfaces"] = round(time.perf_counter() - started, 3)
     write_foam_file(case_dir / "system/controlDict", control_dict("simpleFoam", 1, 1, 1))
@@ -151,7 +155,7 @@ def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_di
         write_foam_file(case_dir / "system/snappyHexMeshDict",
                         snappy_dict(surfaces, location, settings.surface_level, settings.distance_m,
                                     settings.distance_level, boxes, settings.feature_level,
-                                    settings.max_global_cells))
+                                    settings.max_global_cells, settings.snap))
         step("snappyHexMesh", "snappyHexMesh", ["-overwrite"], 0.2)
     vents = [(patch_name(p.id), p.centre, p.size) for p in scene.patches]
     write_foam_file(case_dir / "system/topoSetDict", vent_topo_set_dict(vents, scene.shell.size[2]))
@@ -185,6 +189,7 @@ def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_di
     info = CaseInfo(configuration=configuration, room_size=scene.shell.size, volume_m3=report.total_volume_m3,
                     cells=report.cells, base_cell_m=settings.base_cell_m, patches=patches,
                     monitors={m.id: m.position for m in scene.monitors},
-                    wall_patches=sorted(set(report.patch_faces) - {p.id for p in patches}))
+                    wall_patches=sorted(set(report.patch_faces) - {p.id for p in patches}), occupants=occupants,
+                    snapped=settings.snap and bool(surfaces))
     (case_dir / CASE_INFO_NAME).write_text(info.model_dump_json(indent=1))
     return info, report

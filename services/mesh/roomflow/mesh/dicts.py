@@ -19,8 +19,9 @@ class RefinementBox(BaseModel):
 
 def snappy_dict(surfaces: Sequence[str], location: Sequence[float], surface_level: tuple[int, int],
                 distance_m: float, distance_level: int, boxes: Sequence[RefinementBox],
-                feature_level: int, max_global_cells: int = 20_000_000) -> dict[str, Any]:
-    """snappyHexMeshDict: castellate + snap (no layers), every surface a wall patch named after its
+                feature_level: int, max_global_cells: int = 20_000_000, snap: bool = True) -> dict[str, Any]:
+    """snappyHexMeshDict: castellate + snap (``snap=False``: stair-step hex cells only), no layers, every
+    surface a wall patch named after its
     STL (``<name>.stl``), refinement ``surface_level`` on the surfaces, ``distance_level`` within
     ``distance_m`` of them (skipped when distance_m <= 0) and refinement boxes."""
     geometry: dict[str, Any] = {f"{name}.stl": {"type": "triSurfaceMesh", "name": name} for name in surfaces}
@@ -32,7 +33,7 @@ def snappy_dict(surfaces: Sequence[str], location: Sequence[float], surface_leve
         for name in surfaces:
             regions[name] = {"mode": "distance", "levels": [(float(distance_m), int(distance_level))]}
     return {
-        "castellatedMesh": "true", "snap": "true", "addLayers": "false",
+        "castellatedMesh": "true", "snap": "true" if snap else "false", "addLayers": "false",
         "geometry": geometry,
         "castellatedMeshControls": {
             "maxLocalCells": max_global_cells, "maxGlobalCells": max_global_cells, "minRefinementCells": 0,

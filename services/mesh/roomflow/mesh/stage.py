@@ -25,13 +25,15 @@ class MeshParams(StageParams):
     surface_level: tuple[int, int] | None = Field(default=None, description="override (min, max) surface level")
     supply_box_level: int | None = Field(default=None, ge=0, description="override the supply box level")
     max_global_cells: int = Field(default=20_000_000, gt=0, description="snappy's cell budget")
+    snap: bool = Field(default=True, description="snap cells to furniture and people (False: castellated stair-step "
+                                                 "cells, which the buoyant --thermal solve needs)")
 
 
 def resolve_settings(params: MeshParams):
     """The preset's MeshSettings with the params' overrides applied."""
     from roomflow.mesh.build import PRESETS
 
-    updates = {"max_global_cells": params.max_global_cells}
+    updates = {"max_global_cells": params.max_global_cells, "snap": params.snap}
     if params.base_cell_m is not None:
         updates["base_cell_m"] = params.base_cell_m
     if params.surface_level is not None:
@@ -50,7 +52,7 @@ def load_scene(path: Path) -> Scene:
     return parse_model(Scene, data, "scene.json")
 
 
-@stage("mesh", version="2", params=MeshParams, inputs={"scene": "scene.json"},
+@stage("mesh", version="3", params=MeshParams, inputs={"scene": "scene.json"},
        outputs={"case": "meshed OpenFOAM case folder with roomflow_case.json",
                 "mesh_report": "checkMesh report JSON (cells, non-orthogonality, skewness, volume)"},
        resources="mpi")

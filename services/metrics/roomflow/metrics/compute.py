@@ -135,6 +135,10 @@ def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0
     vents, flow_ok, vent_warnings = vent_flows(info.vents, flow)
     warnings += vent_warnings
     designs = [v.design_flow_m3s for v in vents if v.kind == "supply" and v.design_flow_m3s]
+    energy = info.energy_balance or {}
+    if energy.get("closure_error") is not None and abs(energy["closure_error"]) > 0.02:
+        warnings.append(f"ENERGY BALANCE: {energy['heat_in_w']:.3g} W in, {energy['enthalpy_out_w']:.3g} W carried out "
+                        f"({100 * energy['closure_error']:+.1f}%, tolerance 2%)")
     if info.convergence is not None and not info.convergence.converged:
         warnings.append(f"NOT CONVERGED: {info.convergence.reason}")
     return ConfigurationMetrics(
@@ -145,7 +149,8 @@ def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0
         contaminant_removal_effectiveness_end=removal_end, well_mixed_t50_s=math.log(2) * tau_n,
         mass_balance=balance, design_supply_flow_m3s=sum(designs) if designs else None, vents=vents,
         flow_ok=flow_ok, convergence=info.convergence,
-        room_age_field_s=(info.age_field or {}).get("volume_average_s"), warnings=warnings)
+        room_age_field_s=(info.age_field or {}).get("volume_average_s"), physics=info.physics,
+        energy_balance=info.energy_balance, warnings=warnings)
 
 
 def what_if_table(runs: dict[str, ConfigurationMetrics], baseline: str | None) -> list[WhatIfRow]:
@@ -163,5 +168,6 @@ def what_if_table(runs: dict[str, ConfigurationMetrics], baseline: str | None) -
             rows.append(WhatIfRow(configuration=name, monitor_id=monitor_id, t50_s=figures.t50_s,
                                   t80_s=figures.t80_s, t90_s=figures.t90_s, auc_s=figures.auc_s,
                                   c_star_end=figures.c_star_end, mean_age_s=figures.mean_age_s,
-                                  air_changes_per_hour=run.air_changes_per_hour, t50_change_vs_baseline=change))
+                                  air_changes_per_hour=run.air_changes_per_hour, physics=run.physics,
+                                  t50_change_vs_baseline=change))
     return rows

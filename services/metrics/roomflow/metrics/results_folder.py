@@ -37,6 +37,8 @@ class CaseInfo(BaseModel):
     vents: list[dict] = Field(default_factory=list, description="per vent: design/imposed flow, nominal/meshed area")
     convergence: ConvergenceRecord | None = None
     age_field: dict | None = Field(default=None, description="steady age field: monitors_s, volume_average_s")
+    physics: str = Field(default="isothermal", description="isothermal | thermal")
+    energy_balance: dict | None = None
     scalar_steps: str = Field(default="fixed", description="fixed | adaptive (one probe sample per solver step either way)")
     scalar_time_scheme: str = Field(default="Euler", description="Euler (fixed step) | backward (adaptive step)")
 

@@ -27,6 +27,8 @@ from roomflow.core.contracts.case import CaseInfo, load_case_info
 from roomflow.core.params import StageParams
 from roomflow.core.progress import Progress
 from roomflow.solve.convergence import ConvergenceCriteria, ConvergenceMonitor
+from roomflow.solve.thermal import APPLICATION as THERMAL_APPLICATION
+from roomflow.solve.thermal import ThermalParams, energy_balance, prepare_thermal
 from roomflow.solve.fields import function_object_header, function_object_table, read_internal_field
 from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams, TurbulenceModel, patch_flux_function,
                                  probes_function, run_foam_app, turbulence_fields, volume_average_function,
@@ -42,6 +44,8 @@ class SolveParams(StageParams):
                                                             "converged; see convergence)")
     convergence: ConvergenceCriteria = Field(default_factory=ConvergenceCriteria,
                                              description="residual and monitor-speed stop test")
+    thermal: ThermalParams = Field(default_factory=ThermalParams,
+                                   description="buoyant solve with occupant heat and a supply temperature")
     supply_bc: Literal["flow", "velocity"] = Field(
         default="flow", description="flow: flowRateInletVelocity with the design flow (whatever area the mesh cut); "
                                     "velocity: METHOD.md's fixedValue velocity (the flow then follows the meshed area)")
@@ -232,12 +236,17 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     monitor_names = list(info.monitors)
     if monitor_names:
         flows["monitor_U"] = probes_function(list(info.monitors.values()), ("U",))
-    write_steady_case(steady, groups, physics, flows, ranks=params.ranks)
+    sources = None
+    if params.thermal.enabled:
+        sources = prepare_thermal(steady, info, groups, physics, params.thermal, flows, logs, params.ranks)
+    else:
+        write_steady_case(steady, groups, physics, flows, ranks=params.ranks)
     walls["case_write"] += time.perf_counter() - started
 
     monitor = ConvergenceMonitor(params.convergence, steady / "postProcessing/monitor_U/0/U" if monitor_names else None,
                                  monitor_names, params.iterations)
-    simple_log = _run("simpleFoam", steady, logs, params.ranks, progress, params.iterations, (0.0, 0.6),
+    application = THERMAL_APPLICATION if sources is not None else "simpleFoam"
+    simple_log = _run(application, steady, logs, params.ranks, progress, params.iterations, (0.0, 0.6),
                       stop_when=monitor)
     convergence = monitor.record(simple_log)
     if not convergence.converged:
@@ -245,6 +254,7 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     if params.ranks > 1:
         run_foam_app("reconstructPar", steady, ["-latestTime"], log_path=logs / "log.reconstructPar")
     steady_time = _latest_time(steady)
+    energy = energy_balance(steady, info, sources, params.thermal) if sources is not None else None
     supply_flow = sum(abs(_last_flow(steady, p.id)) for p in info.patches if p.group == "inlet")
     outlet_flow = {p.id: _last_flow(steady, p.id) for p in info.patches if p.group == "outlet"}
     tau = info.volume_m3 / supply_flow
@@ -288,6 +298,8 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
         "simple_iteration_cap": params.iterations, "convergence": convergence.model_dump(),
         "supply_bc": params.supply_bc, "vents": vent_records(steady, info),
         "age_field": {k: v for k, v in age.items() if k != "cells"} if age is not None else None,
+        "physics": "thermal" if sources is not None else "isothermal", "energy_balance": energy,
+        "steady_application": application,
         "final_residuals": simple_log.final_residuals, "scalar_dt_s": None if adaptive else dt, "scalar_end_time_s": end_time,
         "scalar_first_dt_s": dt, "scalar_max_dt_s": max_dt if adaptive else dt,
         "scalar_steps": "adaptive" if adaptive else "fixed", "scalar_time_scheme": "backward" if adaptive else "Euler", "scalar_step_count": len(scalar_log.times),

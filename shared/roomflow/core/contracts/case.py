@@ -36,6 +36,16 @@ class PatchInfo(BaseModel):
     concentration: float
 
 
+class OccupantInfo(BaseModel):
+    """An occupant of the meshed configuration: its posture and the bounding box of its body
+    (room frame, m), where the thermal solve puts its sensible heat."""
+
+    id: str
+    posture: Literal["seated", "standing"]
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+
+
 class CaseInfo(BaseModel):
     """``roomflow_case.json`` at the root of a meshed case: what the solve stage needs."""
 
@@ -47,6 +57,8 @@ class CaseInfo(BaseModel):
     patches: list[PatchInfo]
     monitors: dict[str, tuple[float, float, float]]
     wall_patches: list[str]
+    occupants: list[OccupantInfo] = Field(default_factory=list)
+    snapped: bool = Field(default=True, description="cells snapped to furniture/people surfaces (False: castellated)")
 
 
 def load_case_info(case_dir: Path) -> CaseInfo:

@@ -114,6 +114,8 @@ class ConfigurationMetrics(BaseModel):
     convergence: ConvergenceRecord | None = None
     room_age_field_s: float | None = Field(default=None, description="volume average of the age field, s (= <tau>)")
     physics: str = Field(default="isothermal", description="isothermal | thermal (buoyant Boussinesq)")
+    energy_balance: dict | None = Field(default=None, description="thermal runs: heat_in_w, enthalpy_out_w, "
+                                                                  "closure_error, supply/exhaust temperature (C)")
     gci_t50: float | None = Field(default=None, description="Roache GCI (fine grid) of the room-average t50 for the "
                                                             "mesh preset used; None: none computed")
     warnings: list[str] = Field(default_factory=list)
@@ -131,6 +133,7 @@ class WhatIfRow(BaseModel):
     c_star_end: float
     mean_age_s: float | None
     air_changes_per_hour: float
+    physics: str = Field(default="isothermal", description="isothermal | thermal")
     t50_change_vs_baseline: float | None = Field(
         default=None, description="t50 / t50 of the baseline configuration at the same monitor - 1")
 
