@@ -32,8 +32,7 @@ def test_second_order_data_give_order_two_and_the_exact_limit():
 def test_oscillatory_and_flat_series():
     result = grid_convergence_h("phi", (3, 2, 1), (1.0, 1.5, 2.25), (1.0, 1.1, 0.95))
     assert result.oscillatory and result.conservative and result.extrapolated is None
-    used = min(max(result.observed_order, 0.5), 2.0)
-    assert result.gci_fine == pytest.approx(3.0 * 0.1 / (1.5**used - 1))  # Fs = 3
+    assert result.gci_fine == pytest.approx(3.0 * 0.5 * (1.1 - 0.95) / 1.0)  # Fs 3 x half the range
     steep = grid_convergence_h("phi", (3, 2, 1), (1.0, 1.5, 2.25), (1.0, 1.001, 1.1))  # p ~ 11: clipped to 2
     assert steep.observed_order > 5 and steep.conservative
     assert steep.gci_fine == pytest.approx(3.0 * 0.001 / (1.5**2 - 1))

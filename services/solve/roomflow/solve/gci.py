@@ -8,10 +8,12 @@ phi_ext = (r21^p phi1 - phi2) / (r21^p - 1), the approximate relative error e_a 
 / phi1|, the extrapolated relative error e_ext = |(phi_ext - phi1) / phi_ext| and
 GCI_fine = 1.25 e_a / (r21^p - 1).
 
-When the three solutions oscillate (e32 / e21 < 0) or the observed order falls outside
-[0.5, 2] (2 = the formal order of the schemes used; upwind for the scalar is first order),
-Richardson's assumption does not hold: the index is then formed conservatively (Roache) with
-p clipped into [0.5, 2] and a safety factor of 3, and ``conservative`` says so.
+Richardson's assumption needs monotone convergence in the asymptotic range. When the observed
+order falls outside [0.5, 2] (2 = the formal order of the schemes used), the index is formed
+with p clipped into that range and a safety factor of 3 (Roache's for doubtful cases). When the
+three solutions oscillate (e32 / e21 < 0) there is no order to observe: the band is half the
+range of the three solutions (Stern et al., J. Fluids Eng. 123, 2001), times the safety factor
+3, relative to phi1. ``conservative`` marks both.
 """
 
 from __future__ import annotations
@@ -88,7 +90,9 @@ def grid_convergence_h(quantity: str, cells: tuple[int, int, int], h: tuple[floa
     if p is not None and p > 0 and not oscillatory:
         extrapolated = (r21**p * phi1 - phi2) / (r21**p - 1)
         extrapolated_error = abs((extrapolated - phi1) / extrapolated) if extrapolated else None
-    if e21 != 0:
+    if oscillatory:
+        gci = CONSERVATIVE_SAFETY_FACTOR * 0.5 * (max(values) - min(values)) / abs(phi1) if phi1 else None
+    elif e21 != 0:
         used = min(max(p if p is not None else ORDER_RANGE[0], ORDER_RANGE[0]), ORDER_RANGE[1]) if conservative else p
         factor = CONSERVATIVE_SAFETY_FACTOR if conservative else SAFETY_FACTOR
         gci = factor * approximate / (r21**used - 1)

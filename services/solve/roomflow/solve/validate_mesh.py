@@ -139,7 +139,8 @@ def summary_lines(summary: MeshConvergence) -> list[str]:
                  f"{'e_a21':>8}{'GCI21':>8}")
 
     def fmt(value: Any, spec: str) -> str:
-        return "-" if value is None else format(value, spec)
+        width = int(spec.split(".")[0])
+        return "-".rjust(width) if value is None else format(value, spec)
 
     for q in summary.quantities:
         lines.append(f"  {q.quantity:<26}{q.values[0]:9.4g}{q.values[1]:9.4g}{q.values[2]:9.4g}{q.r21:6.2f}{q.r32:6.2f}"
