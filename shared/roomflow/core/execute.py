@@ -96,7 +96,8 @@ def execute_job(job: StageJob, store: ArtifactStore, work_root: Path | None = No
     key = cache_key(spec, job.inputs, params_json)
     if use_cache and (hit := cached_result(store, key)) is not None:
         return hit.model_copy(update={"job_id": job.job_id, "run_id": job.run_id, "cached": True,
-                                      "wall_seconds": 0.0, "worker": worker})
+                                      "wall_seconds": 0.0, "worker": worker,
+                                      "original_wall_seconds": hit.original_wall_seconds or hit.wall_seconds})
     work_root = Path(work_root or tempfile.gettempdir()).resolve()  # stages may chdir (OpenFOAM -case)
     work_root.mkdir(parents=True, exist_ok=True)
     work_dir = Path(tempfile.mkdtemp(prefix=f"{spec.name}-", dir=work_root))

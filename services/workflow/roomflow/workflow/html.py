@@ -152,6 +152,14 @@ def _shell_rows(evaluation: dict[str, Any] | None) -> list[dict[str, Any]]:
              "tiers true / found": f"{shell['tiers_true']} / {shell['tiers_pred']}"}]
 
 
+def _stage_seconds(stage: dict[str, Any]) -> Any:
+    """A stage's seconds; a cached one shows the seconds it took when it ran, marked cached."""
+    if stage["cached"]:
+        original = stage.get("original_seconds")
+        return "cached" if original is None else f"{original:.4g} (cached)"
+    return stage["wall_seconds"]
+
+
 def _headline(metrics: dict[str, Any] | None) -> str:
     """The per-configuration headline (t50, mean age, ACH, ACE, flow, marks) first in the report."""
     if not metrics:
@@ -189,13 +197,16 @@ img{max-width:100%;border:1px solid #ddd}.bad{color:#b00}.note{color:#555;font-s
 
 def render_html(document: dict[str, Any], found: dict[str, Any]) -> str:
     summary = document["summary"]
-    stage_rows = [{"stage": s["step"], "backend": s["backend"] or "-", "seconds": s["wall_seconds"],
+    stage_rows = [{"stage": s["step"], "backend": s["backend"] or "-", "seconds": _stage_seconds(s),
                    "cached": "yes" if s["cached"] else "", "ok": "ok" if s["ok"] else "FAILED",
                    "figures": _flat(s["figures"])} for s in summary["stages"]]
+    served = sum(s.get("original_seconds") or 0.0 for s in summary["stages"] if s["cached"])
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>roomflow report</title><style>{STYLE}{HEADLINE_STYLE}</style></head><body>",
              "<h1>roomflow ventilation report</h1>", _headline(document.get("metrics")),
              f"<p>capture <code>{html.escape(summary['capture'])}</code>, run <code>{summary['run_id']}</code>, "
-             f"{summary['total_seconds']:.0f} s in total.</p>"]
+             f"{summary['total_seconds']:.0f} s in total"
+             + (f" ({served:.0f} s of stage time served from the cache; cached stages show the time they took "
+                "when they ran)" if served else "") + ".</p>"]
     if summary.get("error"):
         parts.append(f"<p class='bad'><b>stopped:</b> {html.escape(summary['error'])}</p>")
     backends = ", ".join(f"{k}: <b>{html.escape(v)}</b>" for k, v in document["backends"].items())

@@ -35,6 +35,7 @@ class StageSummary(BaseModel):
     ok: bool
     cached: bool
     wall_seconds: float
+    original_seconds: float | None = Field(default=None, description="cached: the seconds the stage took when it ran")
     figures: dict = Field(default_factory=dict)
     error: str | None = None
 
@@ -119,6 +120,7 @@ def summarise(manifest: RunManifest | None, spec, config: RunConfig, capture: Pa
         result = record.result
         stages.append(StageSummary(step=record.step, stage=record.stage, backend=record.job.params.get("backend"),
                                    ok=result.ok, cached=result.cached, wall_seconds=result.wall_seconds,
+                                   original_seconds=result.original_wall_seconds,
                                    figures=result.figures, error=result.error))
     failed = next((s.step for s in stages if not s.ok), None)
     return RunSummary(capture=str(capture), out=str(out), run_id=manifest.run_id if manifest else "",
@@ -129,5 +131,6 @@ def summarise(manifest: RunManifest | None, spec, config: RunConfig, capture: Pa
 def print_summary(summary: RunSummary) -> None:
     print("\nstage                     backend      seconds  cached")
     for stage in summary.stages:
-        print(f"  {stage.step:<24}{(stage.backend or '-'):<12}{stage.wall_seconds:8.1f}  {'yes' if stage.cached else ''}")
+        seconds = stage.original_seconds if stage.cached and stage.original_seconds is not None else stage.wall_seconds
+        print(f"  {stage.step:<24}{(stage.backend or '-'):<12}{seconds:8.1f}  {'yes' if stage.cached else ''}")
     print(f"total {summary.total_seconds:.1f} s; report: {Path(summary.out) / 'report.html'}")

@@ -59,6 +59,8 @@ class StageResult(BaseModel):
     error_kind: str | None = Field(default=None, description="input | transient | internal")
     cached: bool = Field(default=False, description="True when outputs came from the cache")
     wall_seconds: float = 0.0
+    original_wall_seconds: float | None = Field(
+        default=None, description="a cached result: the seconds the stage took when it ran (wall_seconds is 0 then)")
     figures: dict[str, Any] = Field(default_factory=dict, description="Quality/timing figures the stage reported")
     worker: str | None = None
     finished_at: datetime = Field(default_factory=utc_now)
