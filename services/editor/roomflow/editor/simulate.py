@@ -20,7 +20,7 @@ import numpy as np
 
 from roomflow.core.contracts.job import StageJob, StageResult
 from roomflow.core.contracts.metrics import MetricsReport
-from roomflow.core.execute import execute_job
+from roomflow.core.execute import cache_key, cached_result, execute_job, validate_job
 from roomflow.core.runner import PipelineSpec, Step, run_pipeline
 from roomflow.core.store.base import ArtifactStore
 from roomflow.editor.api import DecayCurve, Job, ResultRow
@@ -97,6 +97,18 @@ class Simulator:
             time.sleep(0.02)
         return self.get(job_id)
 
+    def _cached(self, stage_job: StageJob) -> StageResult | None:
+        """A cache hit in the shared store, answered here instead of by a round trip to the workers."""
+        try:
+            spec, params = validate_job(stage_job)
+        except Exception:  # noqa: BLE001 - the worker reports bad jobs
+            return None
+        hit = cached_result(self.store, cache_key(spec, stage_job.inputs, params.model_dump(mode="json")))
+        if hit is None:
+            return None
+        return hit.model_copy(update={"job_id": stage_job.job_id, "run_id": stage_job.run_id, "cached": True,
+                                      "wall_seconds": 0.0})
+
     def _run(self, job_id: str, scene_bytes: bytes, configuration: str) -> None:
         steps = configuration_steps(configuration, self.cfd)
         index = {f"{step.id}": k for k, step in enumerate(steps)}
@@ -111,7 +123,7 @@ class Simulator:
             step_id = stage_job.job_id.split("-", 1)[1]
             report(step_id, 0.0, "started")
             if self.bus_executor is not None:
-                return self.bus_executor(stage_job)
+                return self._cached(stage_job) or self.bus_executor(stage_job)
             return execute_job(stage_job, self.store, work_root=self.work_root, show_bar=False,
                                progress_listener=lambda fraction, message: report(step_id, fraction, message))
 
