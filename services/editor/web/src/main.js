@@ -162,7 +162,9 @@ function renderSelection() {
   } else if (key.kind === "object") {
     rows.push(["size (m)", item.size.map((v) => v.toFixed(2)).join(" × ")]);
   } else if (key.kind === "patch") {
-    rows.push(["size (m)", item.size.map((v) => v.toFixed(2)).join(" × ")]);
+    rows.push(["size (m)", el("span", {},
+      numberInput(item.size[0], 0.05, (v) => edit("vent size", (sc) => M.setPatchSize(sc, item.id, v, item.size[1])), { id: "vent-width", min: 0.05 }),
+      " × ", numberInput(item.size[1], 0.05, (v) => edit("vent size", (sc) => M.setPatchSize(sc, item.id, item.size[0], v)), { id: "vent-depth", min: 0.05 }))]);
   }
   const config = s.configurations.find((c) => c.name === app.active);
   if (config && (key.kind === "object" || key.kind === "occupant")) {

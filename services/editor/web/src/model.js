@@ -216,6 +216,17 @@ export function setTableSize(scene, id, length, width, height) {
   addFlag(obj, "edited");
 }
 
+/** Resize a ceiling vent (width along x, depth along y, m), kept on the ceiling. */
+export function setPatchSize(scene, id, width, depth) {
+  const patch = scene.patches.find((p) => p.id === id);
+  if (!patch || !(width > 0 && depth > 0)) return;
+  const [lx, ly] = scene.shell.size;
+  const w = Math.min(width, lx), d = Math.min(depth, ly);
+  patch.size = [round(w), round(d)];
+  patch.centre = [round(Math.min(Math.max(patch.centre[0], w / 2), lx - w / 2)),
+    round(Math.min(Math.max(patch.centre[1], d / 2), ly - d / 2))];
+}
+
 export function acceptItem(scene, key) {
   const item = findItem(scene, key);
   if (!item || key.kind !== "object") return;
