@@ -11,8 +11,9 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 PYTEST_ARGS ?=
 DEMO_OUT ?= demo-out
+FLEET_DEMO_OUT ?= fleet-demo-out
 
-.PHONY: setup system venv source-paths web demo test test-fast bench proto lint clean
+.PHONY: setup system venv source-paths web demo fleet-demo images test test-fast bench proto lint clean
 
 setup: system venv web
 
@@ -58,6 +59,11 @@ $(EDITOR_STATIC)/editor.js: $(EDITOR_WEB)/node_modules/.installed $(EDITOR_WEB)/
 
 demo: setup
 	$(VENV)/bin/roomflow demo --out $(DEMO_OUT)
+
+# Four tiny rooms through nats-server + S3 + one worker per stage + the orchestrator (all on
+# 127.0.0.1), one worker SIGKILLed mid-run and restarted; prints the campus table.
+fleet-demo: setup
+	$(PY) -m roomflow.fleet.demo --out $(FLEET_DEMO_OUT)
 
 test: setup
 	$(VENV)/bin/lint-imports --no-cache

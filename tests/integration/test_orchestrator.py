@@ -161,3 +161,23 @@ def test_sigkilled_replica_and_restart_finish_every_run_once(tmp_path, own_nats,
     finally:
         for process in processes:
             process.stop()
+
+
+def test_worker_with_max_jobs_exits_after_one_job(tmp_path, own_nats) -> None:
+    """A KEDA ScaledJob pod runs `roomflow worker solve --max-jobs 1`: one job, then exit 0."""
+    from roomflow.core.bus.client import BusExecutor
+    from roomflow.core.contracts.job import StageJob
+
+    url = own_nats.extra["url"]
+    worker = servers.spawn("one-job", [str(servers.BIN / "roomflow"), "worker", "samplecloud", "--nats", url,
+                                       "--store", str(tmp_path / "store"), "--max-jobs", "1", "--heartbeat", "1",
+                                       "--ack-wait", "10"], tmp_path)
+    try:
+        servers.wait_until(lambda: "serving stage" in worker.log(), 30, "worker")
+        with BusExecutor(url, timeout_s=60) as bus:
+            result = bus(StageJob(job_id="one", run_id="max-jobs", stage="samplecloud", params={"points": 100}))
+        assert result.ok, result.error
+        assert worker.popen.wait(timeout=30) == 0
+        assert "--max-jobs" in worker.log()
+    finally:
+        worker.stop()

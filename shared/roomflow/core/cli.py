@@ -143,7 +143,7 @@ def cmd_worker(args: argparse.Namespace) -> int:
     return run_worker(stage=args.stage, nats_url=args.nats, store_url=args.store,
                       metrics_port=args.metrics_port, ack_wait_s=args.ack_wait, max_deliver=args.max_deliver,
                       heartbeat_s=args.heartbeat, work_root=args.work_dir, metrics_host=args.metrics_host,
-                      connect_wait_s=args.connect_wait)
+                      connect_wait_s=args.connect_wait, max_jobs=args.max_jobs)
 
 
 def cmd_schemas(args: argparse.Namespace) -> int:
@@ -191,6 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
     worker.add_argument("--ack-wait", type=float, default=60.0, help="seconds before an unacked job is redelivered")
     worker.add_argument("--heartbeat", type=float, default=10.0, help="seconds between in-progress acks")
     worker.add_argument("--max-deliver", type=int, default=5, help="deliveries before a job is dead-lettered")
+    worker.add_argument("--max-jobs", type=int, default=0, help="exit after this many jobs (0 = never; 1 for a KEDA ScaledJob)")
     worker.add_argument("--work-dir", default=None, help="scratch folder for jobs")
     worker.add_argument("--connect-wait", type=float, default=60.0,
                         help="seconds to wait for NATS at start before giving up (credentials: ROOMFLOW_NATS_USER "

@@ -1,6 +1,7 @@
 """Stand-ins for the heavy stages (mesh, solve) behind the same stage interface, for bus tests.
 
-Importing this module registers ``mesh`` and ``solve`` under their real names, inputs, outputs
+Importing this module registers ``stubsleep`` (sleeps, for throughput benches) and ``mesh`` and
+``solve`` under their real names, inputs, outputs
 and parameter models (the real ones, so a real submission validates the same way), with
 version ``<real>+stub`` so their cache keys never mix with real results:
 
@@ -28,6 +29,9 @@ from pathlib import Path
 
 from roomflow.core.contracts.case import CASE_INFO_NAME, CaseInfo, PatchInfo
 from roomflow.core.contracts.scene import Scene
+from pydantic import Field
+
+from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, get_stage, stage
 
 _real_mesh = get_stage("mesh")
@@ -91,3 +95,18 @@ def stub_solve(ctx: StageContext, params) -> dict[str, Path]:
                          dt_s=max(1.0, tau / 50), end_time_s=3 * tau, flux_from_zero=True)
     _pause_and_log(ctx, "solve", params)
     return {"results": results}
+
+
+class SleepParams(StageParams):
+    seconds: float = Field(default=0.2, ge=0, description="how long the stand-in sleeps, s")
+    token: str = Field(default="", description="anything: makes otherwise equal jobs distinct (cache keys)")
+
+
+@stage("stubsleep", version="1", params=SleepParams, inputs={"after": "any artifact (orders a chain)"},
+       outputs={"done": "a small JSON file"}, optional_inputs=("after",))
+def stub_sleep(ctx: StageContext, params: SleepParams) -> dict[str, Path]:
+    """Sleep (I/O bound, like waiting on a remote solver) and write a marker: for throughput benches."""
+    time.sleep(params.seconds)
+    out = ctx.output_path("done.json")
+    out.write_text(json.dumps({"token": params.token, "seconds": params.seconds}))
+    return {"done": out}

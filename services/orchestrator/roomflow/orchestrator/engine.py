@@ -109,15 +109,16 @@ class Orchestrator:
         run, jobs = outcome
         for job in jobs:
             self.metrics.scheduled.labels(job.stage).inc()
-        await self.publish(run.run_id, [job.job_id for job in jobs])
+        await self.publish(run.run_id, [job.job_id for job in jobs], run)
         return len(jobs)
 
-    async def publish(self, run_id: str, job_ids: list[str]) -> None:
+    async def publish(self, run_id: str, job_ids: list[str], run: RunState | None = None) -> None:
         """Publish queued jobs, then record that JetStream has them (a failure leaves them for reconcile)."""
-        found = await self.read(run_id)
-        if found is None:
-            return
-        run, _ = found
+        if run is None:
+            found = await self.read(run_id)
+            if found is None:
+                return
+            run, _ = found
         confirmed = []
         for step_id, state in run.steps.items():
             if state.job_id in job_ids and state.status == "queued":
@@ -228,20 +229,24 @@ class Orchestrator:
                 await _quietly(message.ack(), None)
 
     async def results_loop(self) -> None:
+        """Apply results as they come; a batch is applied concurrently (one run's results meet in CAS)."""
         while not self.stopping.is_set():
-            for message in await _quietly(self.bus.pull_results(), []):
-                try:
-                    result = StageResult.model_validate_json(message.data)
-                except ValidationError:
-                    await message.ack()
-                    continue
-                try:
-                    await self.on_result(result)
-                except Exception as error:  # noqa: BLE001 - NATS or KV away: redelivered after ack_wait
-                    log.warning("result %s not applied yet: %s", result.job_id, error)
-                    await _quietly(message.nak(delay=1.0), None)
-                    continue
-                await _quietly(message.ack(), None)
+            messages = await _quietly(self.bus.pull_results(), [])
+            await asyncio.gather(*(self._result_message(message) for message in messages))
+
+    async def _result_message(self, message) -> None:
+        try:
+            result = StageResult.model_validate_json(message.data)
+        except ValidationError:
+            await _quietly(message.ack(), None)
+            return
+        try:
+            await self.on_result(result)
+        except Exception as error:  # noqa: BLE001 - NATS or KV away: redelivered after ack_wait
+            log.warning("result %s not applied yet: %s", result.job_id, error)
+            await _quietly(message.nak(delay=1.0), None)
+            return
+        await _quietly(message.ack(), None)
 
     async def reconcile_loop(self) -> None:
         while not self.stopping.is_set():

@@ -157,10 +157,16 @@ class StateBus:
         if subscription is None:
             subscription = await self.js.pull_subscribe_bind(durable=ORCHESTRATOR_CONSUMER, stream=stream)
             self._subscriptions[stream] = subscription
-        try:
-            return await subscription.fetch(batch, timeout=timeout_s)
+        try:  # one message, waiting for it: a lingering fetch of many waits for all of them until its timeout
+            messages = await subscription.fetch(1, timeout=timeout_s)
         except (NatsTimeout, asyncio.TimeoutError):
             return []
+        if batch > 1:
+            try:  # and whatever else is there already
+                messages += await subscription.fetch(batch - 1, timeout=0.005)
+            except (NatsTimeout, asyncio.TimeoutError):
+                pass
+        return messages
 
     async def pull_submissions(self, batch: int = 16, timeout_s: float = 1.0) -> list:
         return await self._pull(SUBMIT_STREAM, batch, timeout_s)

@@ -69,6 +69,7 @@ class WorkerConfig(BaseModel):
     backoff_max_s: float = Field(default=300.0, gt=0, description="cap of the nak delay, seconds")
     shutdown_grace_s: float = Field(default=20.0, ge=0, description="on SIGTERM, wait this long for the job")
     progress_interval_s: float = Field(default=2.0, gt=0, description="min seconds between progress messages")
+    max_jobs: int = Field(default=0, ge=0, description="exit after this many jobs (0 = serve forever; 1 = a KEDA ScaledJob pod)")
 
 
 class DeadLetter(BaseModel):
@@ -144,6 +145,7 @@ class Worker:
         self.metrics = metrics or WorkerMetrics()
         self.hostname = f"{socket.gethostname()}:{os.getpid()}"
         self.stopping = asyncio.Event()
+        self.jobs_handled = 0
         self.nc = None
         self.js = None
 
@@ -203,6 +205,10 @@ class Worker:
                         await self.handle(message)
                     except Exception:  # noqa: BLE001 - e.g. the connection dropped mid-publish: unacked, so
                         log.exception("handling a job message failed; JetStream will redeliver it")
+                    self.jobs_handled += 1
+                    if self.config.max_jobs and self.jobs_handled >= self.config.max_jobs:
+                        log.info("handled %d job(s) (--max-jobs): exiting", self.jobs_handled)
+                        self.stopping.set()
         finally:
             await self.close()
 
@@ -418,7 +424,7 @@ async def serve(config: WorkerConfig, store=None, metrics: WorkerMetrics | None 
 
 def run_worker(stage: str, nats_url: str, store_url: str, metrics_port: int = 0, ack_wait_s: float = 60.0,
                max_deliver: int = 5, heartbeat_s: float = 10.0, work_root: str | Path | None = None,
-               metrics_host: str = "127.0.0.1", connect_wait_s: float = 60.0) -> int:
+               metrics_host: str = "127.0.0.1", connect_wait_s: float = 60.0, max_jobs: int = 0) -> int:
     """Entry point of ``roomflow worker``: serve one stage until SIGTERM; 0 on a clean stop."""
     if heartbeat_s >= ack_wait_s:
         raise InputError(f"--heartbeat ({heartbeat_s} s) must be shorter than --ack-wait ({ack_wait_s} s)",
@@ -426,7 +432,7 @@ def run_worker(stage: str, nats_url: str, store_url: str, metrics_port: int = 0,
     config = WorkerConfig(stage=stage, nats_url=nats_url, store_url=store_url, metrics_port=metrics_port,
                           ack_wait_s=ack_wait_s, max_deliver=max_deliver, heartbeat_s=heartbeat_s,
                           work_root=Path(work_root) if work_root else None, metrics_host=metrics_host,
-                          connect_wait_s=connect_wait_s)
+                          connect_wait_s=connect_wait_s, max_jobs=max_jobs)
     asyncio.run(serve(config))
     log.info("worker for %r stopped", stage)
     return 0

@@ -1,6 +1,6 @@
-# Optional: KEDA ScaledObjects scaling each worker on its JetStream consumer backlog
-# (stream ROOMFLOW_JOBS, consumer stage-<stage>). Apply instead of 30-autoscaling.yaml when the KEDA
-# operator is installed; GPU/MPI workers scale to zero when idle.
+# KEDA ScaledObjects scaling each worker Deployment on its JetStream consumer backlog (stream
+# ROOMFLOW_JOBS, consumer stage-<stage>); GPU/MPI workers scale to zero when idle. solve is a
+# ScaledJob instead (solve-scaledjob.yaml): one pod per job, mpirun inside it.
 ---
 apiVersion: keda.sh/v1alpha1
 kind: ScaledObject
@@ -184,29 +184,6 @@ spec:
       account: $G
       stream: ROOMFLOW_JOBS
       consumer: stage-mesh
-      lagThreshold: '1'
----
-apiVersion: keda.sh/v1alpha1
-kind: ScaledObject
-metadata:
-  name: solve-worker
-  namespace: roomflow
-  labels:
-    app.kubernetes.io/part-of: roomflow
-    app.kubernetes.io/component: worker
-spec:
-  scaleTargetRef:
-    name: solve-worker
-  minReplicaCount: 0
-  maxReplicaCount: 2
-  cooldownPeriod: 600
-  triggers:
-  - type: nats-jetstream
-    metadata:
-      natsServerMonitoringEndpoint: nats.roomflow.svc.cluster.local:8222
-      account: $G
-      stream: ROOMFLOW_JOBS
-      consumer: stage-solve
       lagThreshold: '1'
 ---
 apiVersion: keda.sh/v1alpha1
