@@ -4,6 +4,7 @@ import { Viewport } from "./view.js";
 import * as M from "./model.js";
 import { drawDecay, PALETTE } from "./plot.js";
 
+performance.mark("roomflow:module-start");
 const token = new URLSearchParams(location.hash.slice(1)).get("token") || "";
 const $ = (id) => document.getElementById(id);
 const el = (tag, attrs = {}, ...children) => {
@@ -53,6 +54,8 @@ const viewport = new Viewport($("canvas"), () => {
     app.fullCloudFrameMs = performance.now();
   }
 });
+
+performance.mark("roomflow:viewport-ready");
 
 // -- banner and status -----------------------------------------------------------------------
 function banner(text, actions = [], error = false) {

@@ -121,8 +121,9 @@ export class Viewport {
     const group = this.groups.shell;
     group.clear();
     const [lx, ly, h] = scene.shell.size;
-    const floor = new THREE.Mesh(new THREE.PlaneGeometry(lx, ly),
-      new THREE.MeshLambertMaterial({ color: 0xc9ced6, side: THREE.DoubleSide }));
+    // few shader programs: every surface is Lambert (front faces), every line LineBasic (a software
+    // renderer compiles each program on the first frame)
+    const floor = new THREE.Mesh(new THREE.PlaneGeometry(lx, ly), new THREE.MeshLambertMaterial({ color: 0xc9ced6 }));
     floor.position.set(lx / 2, ly / 2, 0);
     floor.userData.floor = true;
     group.add(floor);
@@ -136,10 +137,12 @@ export class Viewport {
       new THREE.LineBasicMaterial({ color: 0x4a5568 }));
     edges.position.set(lx / 2, ly / 2, h / 2);
     group.add(edges);
-    const grid = new THREE.GridHelper(Math.ceil(Math.max(lx, ly)), Math.ceil(Math.max(lx, ly)), 0x9aa3ae, 0xb4bbc4);
-    grid.rotation.x = Math.PI / 2;
-    grid.position.set(lx / 2, ly / 2, 0.002);
-    group.add(grid);
+    const lines = [];
+    for (let x = 1; x < lx; x += 1) lines.push(x, 0, 0.002, x, ly, 0.002);
+    for (let y = 1; y < ly; y += 1) lines.push(0, y, 0.002, lx, y, 0.002);
+    const grid = new THREE.BufferGeometry();
+    grid.setAttribute("position", new THREE.Float32BufferAttribute(lines, 3));
+    group.add(new THREE.LineSegments(grid, new THREE.LineBasicMaterial({ color: 0xa7afb9 })));
     this.requestRender();
   }
 
@@ -243,8 +246,8 @@ export class Viewport {
     const h = scene.shell.size[2];
     for (const patch of scene.patches) {
       const colour = isSelected("patch", patch.id) ? SELECTED : patch.kind === "supply" ? SUPPLY : EXHAUST;
-      const mesh = new THREE.Mesh(new THREE.PlaneGeometry(patch.size[0], patch.size[1]),
-        new THREE.MeshBasicMaterial({ color: colour, side: THREE.DoubleSide, transparent: true, opacity: 0.85 }));
+      const mesh = new THREE.Mesh(new THREE.BoxGeometry(patch.size[0], patch.size[1], 0.02),
+        new THREE.MeshLambertMaterial({ color: colour, emissive: colour, emissiveIntensity: 0.6 }));
       mesh.position.set(patch.centre[0], patch.centre[1], h - 0.01);
       mesh.userData = { key: { kind: "patch", id: patch.id }, scale: [1, 1, 1], ownGeometry: true };
       group.add(mesh);
@@ -278,7 +281,7 @@ export class Viewport {
     const box = new THREE.Box3().setFromObject(mesh);
     const radius = 0.55 * Math.hypot(box.max.x - box.min.x, box.max.y - box.min.y) + 0.08;
     const ring = new THREE.Mesh(new THREE.TorusGeometry(radius, 0.025, 8, 64),
-      new THREE.MeshBasicMaterial({ color: SELECTED }));
+      new THREE.MeshLambertMaterial({ color: SELECTED, emissive: SELECTED, emissiveIntensity: 0.6 }));
     ring.position.set(position[0], position[1], position[2] + 0.03);
     ring.userData = { handle: "rotate", radius };
     group.add(ring);
