@@ -143,6 +143,13 @@ def test_library_add_table_size_duplicate_and_help(served, chromium, open_editor
     page.keyboard.press("h")
     assert page.locator("#help").is_visible() and "Ctrl+Shift+Z" in page.locator("#help").inner_text()
     page.keyboard.press("Escape")
+    for action, name in (("new", "what-if"), ("duplicate", "what-if-2"), ("rename", "half-full")):
+        page.locator("#config-name").fill(name)
+        page.locator(f"#config-{action}").click()
+        assert hook(page, "activeConfiguration") == name
+    page.locator('#configurations li[data-name="chairs"] .name').click()  # switch
+    assert hook(page, "activeConfiguration") == "chairs"
+    page.locator("#config-delete").click()
     click_item(page, "supply-1", "patch")  # a vent: resize it
     assert hook(page, "selected") == {"kind": "patch", "id": "supply-1"}
     page.locator("#vent-width").fill("0.9")
@@ -151,11 +158,15 @@ def test_library_add_table_size_duplicate_and_help(served, chromium, open_editor
     page.wait_for_function("window.__roomflowEditor.revision === 2")
     saved = Scene.model_validate_json((scene_dir / "scene.json").read_bytes())
     assert next(p for p in saved.patches if p.id == "supply-1").size == pytest.approx((0.9, 0.6))
+    names = [c.name for c in saved.configurations]
+    assert names == ["empty", "chairs+tables", "furnished", "what-if", "half-full"]
+    assert saved.configuration("what-if").object_ids == [o.id for o in saved.objects]
+    assert saved.configuration("half-full").object_ids == saved.configuration("what-if").object_ids
     table = saved.object(selected["id"])
     assert table.procedural.top_length == pytest.approx(1.6) and table.size[0] == pytest.approx(1.6)
     assert table.pose.position[:2] == pytest.approx((3.4, 3.7), abs=0.01)
     assert selected["id"] in saved.configuration("chairs+tables").object_ids  # joins the layouts with tables
-    assert selected["id"] not in saved.configuration("chairs").object_ids
+    assert selected["id"] not in saved.configuration("empty").object_ids
     assert saved.object(selected["id"] + "-copy-001").procedural.top_length == pytest.approx(1.6)
 
     # undo across sessions: revision 1 comes back from the history as an edit, and undo takes it back
