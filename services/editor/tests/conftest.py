@@ -18,8 +18,8 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--use-angle=swiftshader", "--dis
 
 @pytest.fixture
 def scene_dir(tmp_path: Path) -> Path:
-    """tmp/scene.json (2 x 2 tables, 8 chairs, one low-confidence) and tmp/cloud.npy (60k points)."""
-    scene = sample_scene()
+    """tmp/scene.json (2 x 2 tables, 8 chairs, one low-confidence, one fit warning) and tmp/cloud.npy (60k points)."""
+    scene = sample_scene().model_copy(update={"warnings": ["person: no instances (no people in the capture?)"]})
     dump_model(scene, tmp_path / "scene.json")
     save_cloud(tmp_path / "cloud.npy", sample_cloud(scene, 60_000))
     return tmp_path

@@ -54,6 +54,7 @@ def test_qa_and_what_if_edits_then_save(served, chromium, open_editor, scene_dir
     assert listed[0] == "chair-002"  # the one flagged low_confidence
     assert page.locator('#counts [data-category="chair"]').inner_text() == "chair 8"
     assert hook(page, "activeConfiguration") == "furnished"
+    assert "person: no instances" in page.locator("#warnings").inner_text()  # what fitting could not deliver
 
     click_item(page, MOVED)
     assert hook(page, "selected") == {"kind": "object", "id": MOVED}

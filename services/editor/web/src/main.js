@@ -86,6 +86,7 @@ function refresh() {
   if (app.active && !s.configurations.some((c) => c.name === app.active)) app.active = s.configurations[0]?.name || null;
   if (!app.active && s.configurations.length) app.active = s.configurations[0].name;
   viewport.drawItems(s, app.active, app.selected);
+  renderWarnings();
   renderObjectList();
   renderSelection();
   renderConfigurations();
@@ -94,6 +95,12 @@ function refresh() {
 }
 
 const CATEGORY_COLOUR = { chair: "#4f7fd1", table: "#a0794f", person: "#e0a882" };
+
+function renderWarnings() {
+  const warnings = scene().warnings || [];
+  $("warnings").hidden = !warnings.length;
+  $("warnings").replaceChildren(el("h2", {}, "Reconstruction warnings"), el("ul", {}, ...warnings.map((w) => el("li", {}, w))));
+}
 
 function renderObjectList() {
   const s = scene();
