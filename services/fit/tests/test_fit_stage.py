@@ -109,3 +109,21 @@ def test_bad_inputs_raise_input_errors(tmp_path, case, message):
     with pytest.raises(InputError, match=message):
         get_stage("fit").func(ctx, FitParams())
     assert not (tmp_path / "work" / "outputs" / "scene.json").exists()
+
+
+def test_tier_risers_are_stripped_like_walls():
+    """A riser face seen through a chair mask (the random tiered rooms' +2 chairs on the risers)."""
+    from roomflow.fit.fit_scene import _without_structure, on_risers
+    from roomflow.fit.fragments import Fragment
+    from roomflow.fit.sizing import NominalSize
+
+    shell = RoomShell(kind="tiered", size=(6.0, 7.0, 3.5), tiers=[Tier(axis="y", start=3.0, end=4.0, floor_z=0.35),
+                                                                  Tier(axis="y", start=4.0, end=7.0, floor_z=0.7)])
+    rng = np.random.default_rng(0)
+    riser = np.column_stack([rng.uniform(1, 3, 500), 4.0 + rng.normal(scale=0.005, size=500), rng.uniform(0.36, 0.69, 500)])
+    seat = np.column_stack([rng.uniform(2.0, 2.4, 300), rng.uniform(3.4, 3.8, 300), np.full(300, 0.8)])
+    hit = on_risers(np.vstack([riser, seat]), shell, 0.03)
+    assert hit[:500].all() and not hit[500:].any()
+    fragment = Fragment(np.vstack([riser, seat]), np.zeros((800, 3), np.uint8), [0])
+    kept = _without_structure(fragment, shell, 0.015, 0.03, 0.02, NominalSize.from_extents((0.5, 0.5, 0.9)))
+    assert sum(len(f) for f in kept) == 300

@@ -119,10 +119,22 @@ def _floor_for(fragment: Fragment, shell: RoomShell) -> float:
     return float(candidates.max()) if len(candidates) else float(levels.min())
 
 
+def on_risers(points: np.ndarray, shell: RoomShell, clearance_m: float) -> np.ndarray:
+    """Boolean per point: within ``clearance_m`` of a tier's riser (the vertical face at its start, from
+    the floor below up to its floor), i.e. structure seen through a furniture mask, like a wall."""
+    hit = np.zeros(len(points), bool)
+    for tier in shell.tiers:
+        along = points[:, 0 if tier.axis == "x" else 1]
+        below = shell.floor_height_at(*((tier.start - 0.05, 0.0) if tier.axis == "x" else (0.0, tier.start - 0.05)))
+        hit |= ((np.abs(along - tier.start) < clearance_m) & (points[:, 2] < tier.floor_z + clearance_m)
+                & (points[:, 2] > below - clearance_m))
+    return hit
+
+
 def _without_structure(fragment: Fragment, shell: RoomShell, floor_clearance_m: float, wall_clearance_m: float,
                        voxel_m: float, nominal: NominalSize) -> list[Fragment]:
     """The fragment without points on the floor (within ``floor_clearance_m`` above the floor under them)
-    or walls (within ``wall_clearance_m``); a fragment larger than one object is then cut into its
+    or walls and tier risers (within ``wall_clearance_m``); a fragment larger than one object is then cut into its
     26-connected voxel components (roomflow.core.geometry.components), so objects joined only through
     floor or wall bleed part (one-object fragments stay whole: their thin parts may not touch)."""
     points = fragment.points
@@ -131,6 +143,7 @@ def _without_structure(fragment: Fragment, shell: RoomShell, floor_clearance_m: 
     if wall_clearance_m:
         keep &= ((points[:, 0] > wall_clearance_m) & (points[:, 0] < lx - wall_clearance_m)
                  & (points[:, 1] > wall_clearance_m) & (points[:, 1] < ly - wall_clearance_m))
+        keep &= ~on_risers(points, shell, wall_clearance_m)
     if keep.all():
         return [fragment]
     if not keep.any():
