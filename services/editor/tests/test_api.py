@@ -189,3 +189,17 @@ def test_static_files_only_from_the_package(served) -> None:
                  "/%252e%252e/app.py", "/static/../app.py", "//etc/passwd", "/..\\app.py", "/%2e%2e%5capp.py",
                  "/index.html%00", "/editor.js/../../app.py"]:
         assert _raw_get(port, path) == 404, path
+
+
+def test_two_editor_processes_on_one_scene_see_each_others_saves(scene_dir: Path) -> None:
+    from roomflow.editor.document import StaleRevision
+
+    first, second = SceneDocument(scene_dir / "scene.json"), SceneDocument(scene_dir / "scene.json")
+    revision, scene = first.current()
+    assert first.save(scene.model_copy(update={"name": "first"}), revision) == 2
+    with pytest.raises(StaleRevision) as stale:
+        second.save(scene.model_copy(update={"name": "second"}), revision)
+    assert stale.value.current == 2
+    assert second.current()[1].name == "first"
+    assert second.save(scene.model_copy(update={"name": "second"}), 2) == 3
+    assert first.current()[0] == 3

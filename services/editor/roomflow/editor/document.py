@@ -3,8 +3,10 @@
 Layout: ``scene.json`` (the current revision, written atomically: temp file + rename, so a reader
 never sees half a file and a scene.json hard-linked into the artifact store is replaced, never
 modified in place) and ``scene.history/r000001.json ...`` (one file per revision, never rewritten).
-The current revision is the newest history file; a scene.json changed outside the editor (a re-run,
-a hand edit) becomes a new revision when the editor opens it.
+The current revision is the newest history file, read again on every request, so two editor
+processes on one scene see each other's saves (a revision file is created exclusively: two saves can
+never both become revision N); a scene.json changed outside the editor (a re-run, a hand edit)
+becomes a new revision when the editor opens it.
 """
 
 from __future__ import annotations
@@ -36,14 +38,19 @@ def _utc_now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
 
 
-def _write_atomically(path: Path, data: bytes) -> None:
+def _write_atomically(path: Path, data: bytes, exclusive: bool = False) -> None:
+    """Write ``data`` to ``path`` through a temporary file; ``exclusive``: FileExistsError if it exists."""
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(handle, "wb") as sink:
             sink.write(data)
             sink.flush()
             os.fsync(sink.fileno())
-        os.replace(temporary, path)
+        if exclusive:
+            os.link(temporary, path)  # fails when another process made this revision first
+            os.unlink(temporary)
+        else:
+            os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
@@ -80,8 +87,15 @@ class SceneDocument:
     def revision(self) -> int:
         return self._revision
 
+    def _refresh(self) -> None:
+        """Catch up with revisions another process saved (call with the lock held)."""
+        newest = self._newest()
+        if newest > self._revision:
+            self._revision, self._scene = newest, self.at(newest)
+
     def current(self) -> tuple[int, Scene]:
         with self._lock:
+            self._refresh()
             return self._revision, self._scene
 
     def current_bytes(self) -> bytes:
@@ -93,10 +107,15 @@ class SceneDocument:
         """Write ``scene`` as the next revision; StaleRevision when ``base_revision`` is not the current one."""
         data = (scene.model_dump_json(indent=1) + "\n").encode()
         with self._lock:
+            self._refresh()
             if base_revision != self._revision:
                 raise StaleRevision(self._revision)
             revision = self._revision + 1
-            _write_atomically(self._revision_path(revision), data)
+            try:
+                _write_atomically(self._revision_path(revision), data, exclusive=True)
+            except FileExistsError:
+                self._refresh()
+                raise StaleRevision(self._revision) from None
             _write_atomically(self.path, data)
             self._revision, self._scene = revision, scene
             return revision
