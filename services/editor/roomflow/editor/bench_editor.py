@@ -54,6 +54,23 @@ def _first_frames(browser, url: str) -> dict:
     return figures
 
 
+BARE_PAGE = """<!doctype html><canvas id=c width=1030 height=758></canvas><script>
+const gl = document.getElementById('c').getContext('webgl2'); gl.clearColor(0.8, 0.8, 0.8, 1); gl.clear(gl.COLOR_BUFFER_BIT);
+gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4)); window.bareFrameMs = performance.now();
+</script>"""
+
+
+def _bare_webgl_frame(browser) -> float:
+    """Navigation to a cleared WebGL2 canvas, ms: what Chromium + SwiftShader cost before any editor code."""
+    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    page = context.new_page()
+    page.goto("data:text/html," + BARE_PAGE)
+    page.wait_for_function("window.bareFrameMs !== undefined", timeout=60_000)
+    value = page.evaluate("window.bareFrameMs")
+    context.close()
+    return value
+
+
 def _save_times(server, repeats: int) -> list[float]:
     import httpx
 
@@ -89,6 +106,7 @@ def main(quick: bool = False) -> dict:
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                 _first_frames(browser, servers["small"].url)  # warm the browser's caches and shaders once
+                bare = _bare_webgl_frame(browser)
                 baseline = _first_frames(browser, servers["small"].url)
                 loaded = _first_frames(browser, servers["big"].url)
                 browser.close()
@@ -102,12 +120,13 @@ def main(quick: bool = False) -> dict:
     save_ms = statistics.median(saves)
     figures = {"objects": objects, "points": loaded["points"], "first_frame_ms": loaded["scene"],
                "cloud_frame_ms": loaded["cloud"], "full_cloud_frame_ms": loaded["full"],
-               "baseline_first_frame_ms": baseline["scene"],
+               "baseline_first_frame_ms": baseline["scene"], "bare_webgl_frame_ms": bare,
                "bytes_per_point": len(body) / max(1, count), "save_ms_median": save_ms,
                "serialise_ms": 1000 * serialise}
     print(f"first frame (scene, {objects} objects): {loaded['scene']:.0f} ms after navigation (target 3000 ms); "
           f"with the coarse cloud: {loaded['cloud']:.0f} ms; with all {loaded['points']:,} points: {loaded['full']:.0f} ms; "
-          f"baseline 12-object page {baseline['scene']:.0f} ms (ratio {loaded['scene'] / baseline['scene']:.2f})")
+          f"baseline 12-object page {baseline['scene']:.0f} ms (ratio {loaded['scene'] / baseline['scene']:.2f}); "
+          f"a bare WebGL2 clear {bare:.0f} ms")
     print(f"cloud transfer: {figures['bytes_per_point']:.1f} bytes/point ({len(body) / 1e6:.1f} MB; target <= 16)")
     print(f"save {objects} objects: median {save_ms:.1f} ms server time over {len(saves)} saves (target 200 ms); "
           f"serialising the scene alone {1000 * serialise:.1f} ms (ratio {save_ms / (1000 * serialise):.1f})")
