@@ -68,51 +68,96 @@ def measure(preset: str, frames: int, width: int, work: Path, config: str = str(
             f"missed {chair['missed'] if chair else []}, spurious {chair['spurious'] if chair else []}")
 
 
-# NOTE (issue 12): run_random was lost from the working tree in an edit that moved this script onto
-# the CLI; this is a reconstruction from the module docstring. Its author: replace it with yours.
-def _room_figures(report: dict) -> dict[str, float]:
-    """The per-room figures of an EvaluationReport JSON: per category recall and centre median, shell error."""
-    figures: dict[str, float] = {}
-    for name, score in report["categories"].items():
-        figures[f"{name}_recall"] = score.get("recall") if score.get("recall") is not None else float("nan")
-        median = (score.get("centre_error_cm") or {}).get("median")
-        figures[f"{name}_centre_cm"] = median if median is not None else float("nan")
-    figures["shell_max_error_pct"] = report["shell"]["max_abs_error_pct"]
-    return figures
+#: figure -> (label, which end is the worst); counts are absolute errors, nan where nothing matched
+FIGURES = {"chair_count_error": ("chair count error", "max"), "table_count_error": ("table count error", "max"),
+           "chair_centre_median_cm": ("chair centre median cm", "max"),
+           "chair_centre_p95_cm": ("chair centre p95 cm", "max"),
+           "chair_yaw_within_10_pct": ("chairs within 10 deg %", "min"),
+           "table_centre_median_cm": ("table centre median cm", "max"),
+           "table_size_median_cm": ("table size median cm", "max"),
+           "shell_error_pct": ("shell max error %", "max"), "warnings": ("scene warnings", "max")}
+SHORT = {"chair_count_error": "dC", "table_count_error": "dT", "chair_centre_median_cm": "cmed",
+         "chair_centre_p95_cm": "cp95", "chair_yaw_within_10_pct": "yaw10%", "table_centre_median_cm": "tmed",
+         "table_size_median_cm": "tsize", "shell_error_pct": "shell%", "warnings": "warn"}
+
+
+def room_figures(report: dict, warnings: int = 0) -> dict:
+    """FIGURES of one room from its EvaluationReport JSON (roomflow evaluate --json), plus 'chairs' and
+    'tables' as found/true."""
+    nan = float("nan")
+    chair, table = report["categories"].get("chair"), report["categories"].get("table")
+
+    def stat(score, name, key):
+        value = ((score or {}).get(name) or {}).get(key)
+        return nan if value is None else float(value)
+
+    matches = chair["matches"] if chair else []
+    within = sum(m["yaw_error_deg"] <= 10 for m in matches) / len(matches) * 100 if matches else nan
+    return {"chair_count_error": abs(chair["count_error"]) if chair else nan,
+            "table_count_error": abs(table["count_error"]) if table else nan,
+            "chair_centre_median_cm": stat(chair, "centre_error_cm", "median"),
+            "chair_centre_p95_cm": stat(chair, "centre_error_cm", "p95"), "chair_yaw_within_10_pct": within,
+            "table_centre_median_cm": stat(table, "centre_error_cm", "median"),
+            "table_size_median_cm": stat(table, "size_error_cm", "median"),
+            "shell_error_pct": float(report["shell"]["max_abs_error_pct"]), "warnings": float(warnings),
+            "chairs": f"{chair['pred_count'] if chair else 0}/{chair['true_count'] if chair else 0}",
+            "tables": f"{table['pred_count'] if table else 0}/{table['true_count'] if table else 0}"}
+
+
+def room_line(name: str, figures: dict) -> str:
+    numbers = "  ".join(f"{SHORT[key]}={figures[key]:.1f}" for key in FIGURES)
+    return f"{name:<24} chairs {figures['chairs']:>7}  tables {figures['tables']:>6}  {numbers}"
+
+
+def distribution(rows: list[dict]) -> str:
+    """Median and worst of every figure over the rooms that ran (nan figures left out)."""
+    import math
+    import statistics
+
+    lines = [f"{'figure':<26} {'median':>8} {'worst':>8}"]
+    for key, (label, worst) in FIGURES.items():
+        values = [r[key] for r in rows if not math.isnan(r[key])]
+        if not values:
+            lines.append(f"{label:<26} {'-':>8} {'-':>8}")
+            continue
+        lines.append(f"{label:<26} {statistics.median(values):>8.2f} {(max(values) if worst == 'max' else min(values)):>8.2f}")
+    return "\n".join(lines)
 
 
 def run_random(count: int, kind: str, first_seed: int, width: int, work: Path, config: str,
-               backends: list[str] | None = None, metres_per_frame: float | None = None) -> None:
-    """Random rooms first_seed..first_seed+count-1: one line of figures per room (a failing room prints
-    its one-line error and the batch goes on), then the median and the worst of every figure."""
-    import math
-
+               backends: list[str] | None = None, metres_per_frame: float | None = None) -> list[dict]:
+    """Random rooms first_seed..first_seed+count-1 (``kind``, or ``mixed``: the three kinds in turn) through
+    the chain of ``config``: one line of figures per room (a failing room prints its one-line error and
+    the batch goes on), then the median and the worst of every figure. Returns the rows."""
     kinds = ["classroom", "chairs", "tiered"] if kind == "mixed" else [kind]
-    rows: list[dict[str, float]] = []
+    rows: list[dict] = []
+    suffix = "".join(f"-{b.replace('=', '_')}" for b in backends or [])
     for offset in range(count):
         seed, room_kind = first_seed + offset, kinds[offset % len(kinds)]
-        capture = work / f"capture-random-{room_kind}-{seed}-{width}"
-        out = work / f"run-random-{room_kind}-{seed}-{width}-{Path(config).stem}"
+        name = f"random-{room_kind}-{seed}"
+        spacing = f"-{metres_per_frame}m" if metres_per_frame else ""
+        capture = work / f"capture-{name}-{width}{spacing}"
+        out = work / f"run-{name}-{width}{spacing}-{Path(config).stem}{suffix}"
         try:
             if not (capture / "capture.json").exists():
-                spacing = ["--metres-per-frame", str(metres_per_frame)] if metres_per_frame else []
+                extra = ["--metres-per-frame", str(metres_per_frame)] if metres_per_frame else []
                 _roomflow("synth", "--random", str(seed), "--kind", room_kind, "--width", str(width), "--no-video",
-                          *spacing, "--out", str(capture))
+                          *extra, "--out", str(capture))
             _roomflow("run", str(capture), "--out", str(out), "--config", config, "--until", "fit",
                       *[arg for b in backends or [] for arg in ("--backend", b)])
             _roomflow("evaluate", "--truth", str(capture / "truth" / "scene.json"), "--pred", str(out / "scene.json"),
                       "--json", str(out / "evaluation.json"))
-        except RoomflowError as error:
-            print(f"{room_kind} {seed}: {error.message}", flush=True)
+            warnings = len(json.loads((out / "scene.json").read_text()).get("warnings", []))
+            figures = room_figures(json.loads((out / "evaluation.json").read_text()), warnings)
+        except (RoomflowError, OSError, ValueError, KeyError) as error:
+            print(f"{name:<24} FAILED: {str(error).splitlines()[0] if str(error) else type(error).__name__}", flush=True)
             continue
-        figures = _room_figures(json.loads((out / "evaluation.json").read_text()))
         rows.append(figures)
-        print(f"{room_kind} {seed}: " + ", ".join(f"{k} {v:.2f}" for k, v in figures.items()), flush=True)
-    for name in sorted({k for row in rows for k in row}):
-        values = sorted(row[name] for row in rows if name in row and not math.isnan(row[name]))
-        if values:
-            worst = values[0] if name.endswith("recall") else values[-1]
-            print(f"{name}: median {values[len(values) // 2]:.2f}, worst {worst:.2f} ({len(values)} rooms)")
+        print(room_line(name, figures), flush=True)
+    print(f"{len(rows)} of {count} rooms ran", flush=True)
+    if rows:
+        print(distribution(rows), flush=True)
+    return rows
 
 
 def main(argv: list[str] | None = None) -> None:
