@@ -38,6 +38,8 @@ class MultiviewParams(StageParams):
     min_agreeing: int = Field(default=2, ge=1, description=(
         "pair depths that must agree at a pixel (the pixel is then seen by this many + 1 views)"))
     min_confidence: float = Field(default=0.0, ge=0, le=1, description="drop pixels below this confidence")
+    min_references: int = Field(default=1, ge=1, description=(
+        "fusion: reference views whose consistent depth must fall in a voxel to keep it"))
 
 
 def _visible(points: np.ndarray, view: CameraView) -> np.ndarray:
@@ -154,7 +156,7 @@ def dense_multiview(cameras: CameraSet, views_dir: Path, sparse: np.ndarray, ste
         kept_pixels += int(kept.sum())
         confidences.append(float(confidence[kept].mean()) if kept.any() else 0.0)
         votes.add_map(*reference_points(view, depth, image, stereo.pixel_stride))
-    xyz, rgb, maps_per_point = votes.result(1)
+    xyz, rgb, maps_per_point = votes.result(params.min_references)
     report = {"references": references, "pairs": pairs, "accepted": accepted, "rejected": rejected,
               "kept_pixels": kept_pixels, "mean_confidence": float(np.mean(confidences)) if confidences else 0.0,
               "points": len(xyz), "mean_maps_per_point": float(maps_per_point.mean()) if len(xyz) else 0.0}
