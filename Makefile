@@ -65,6 +65,11 @@ demo: setup
 fleet-demo: setup
 	$(PY) -m roomflow.fleet.demo --out $(FLEET_DEMO_OUT)
 
+# Registry-free images (debootstrap minbase bookworm base + docker import; pip through the host's CA):
+# runtime, orchestrator, stub, nats, s3. Needs dockerd running as root; layers are cached.
+images:
+	docker/build-light-images.sh
+
 test: setup
 	$(VENV)/bin/lint-imports --no-cache
 	$(VENV)/bin/pytest -q $(PYTEST_ARGS)

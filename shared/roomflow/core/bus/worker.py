@@ -343,7 +343,10 @@ class Worker:
         letter = DeadLetter(stage=self.spec.name, reason=reason, error=error, job_id=job_id, run_id=run_id,
                             deliveries=deliveries, worker=self.hostname,
                             message=data.decode("utf-8", errors="replace"))
-        await self.js.publish(dead_subject(self.spec.name), letter.model_dump_json().encode(), stream=DEAD_STREAM)
+        # one letter per job: a redelivery after a worker died between publishing and term() is a duplicate
+        headers = {"Nats-Msg-Id": f"dead-{self.spec.name}-{job_id}"} if job_id else None
+        await self.js.publish(dead_subject(self.spec.name), letter.model_dump_json().encode(), stream=DEAD_STREAM,
+                              headers=headers)
         self.metrics.dead_lettered.labels(self.spec.name, reason).inc()
 
     async def _on_max_deliveries(self, advisory) -> None:
