@@ -3,17 +3,18 @@
 The steps and their parameters are those of ``roomflow run`` (read from the run's manifest, see
 roomflow.editor.source), run against the run's own store, so a configuration the run (or an
 earlier Simulate) computed comes back from the cache at once. Jobs run one at a time in a
-background thread (in-process executor, or the bus when the server was started with ``--bus``).
+daemon thread (in-process executor, or the bus when the server was started with ``--bus``), so
+stopping the editor never waits for a running simulation.
 """
 
 from __future__ import annotations
 
 import io
 import logging
+import queue
 import threading
 import uuid
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -66,7 +67,13 @@ class Simulator:
         self.store, self.cfd, self.work_root, self.bus_executor = store, cfd, Path(work_root), bus_executor
         self._jobs: dict[str, Job] = {}
         self._lock = threading.Lock()
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="roomflow-simulate")
+        self._queue: queue.Queue[tuple[str, bytes, str]] = queue.Queue()
+        self._thread = threading.Thread(target=self._serve, name="roomflow-simulate", daemon=True)
+        self._thread.start()
+
+    def _serve(self) -> None:
+        while True:
+            self._run(*self._queue.get())
 
     def get(self, job_id: str) -> Job | None:
         with self._lock:
@@ -82,7 +89,7 @@ class Simulator:
                   message="queued")
         with self._lock:
             self._jobs[job.id] = job
-        self._pool.submit(self._run, job.id, scene_bytes, configuration)
+        self._queue.put((job.id, scene_bytes, configuration))
         return job
 
     def wait(self, job_id: str, timeout_s: float) -> Job | None:
