@@ -22,7 +22,6 @@ from starlette.requests import Request
 from starlette.responses import JSONResponse, Response
 from starlette.routing import Route
 
-from roomflow.core.contracts.loading import _field_path
 from roomflow.core.errors import RoomflowError
 from roomflow.core.occupancy import apply_occupancy
 from roomflow.editor import api
@@ -115,13 +114,21 @@ class Guard:
         await self.app(scope, receive, send_with_headers)
 
 
+def field_path(location: tuple) -> str:
+    """A pydantic error location as a path: ('objects', 2, 'size') -> 'objects[2].size'."""
+    text = ""
+    for part in location:
+        text += f"[{part}]" if isinstance(part, int) else ("." if text else "") + str(part)
+    return text or "(document)"
+
+
 def _invalid(error: ValidationError, prefix: str = "scene") -> JSONResponse:
     problems = []
     for item in error.errors():
         location = tuple(item["loc"])
         if location[:1] == (prefix,):
             location = location[1:]
-        problems.append(api.FieldProblem(path=_field_path(location), message=item["msg"]))
+        problems.append(api.FieldProblem(path=field_path(location), message=item["msg"]))
     first = problems[0] if problems else api.FieldProblem(path="(document)", message="invalid")
     body = api.Invalid(detail=f"{first.path}: {first.message}", errors=problems)
     return JSONResponse(body.model_dump(), status_code=422)
