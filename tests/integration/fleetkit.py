@@ -82,9 +82,10 @@ def stub_executions(log: Path) -> dict[str, int]:
     return stub_log(log)[0]
 
 
-def stub_log(log: Path) -> tuple[dict[str, int], dict[str, int]]:
-    """(starts, cut short) per '<stage> <sha256>': a start without an end from the same pid was killed."""
+def stub_log(log: Path) -> tuple[dict[str, int], dict[str, int], dict[str, list[str]]]:
+    """Per '<stage> <sha256>': starts, starts cut short (no end from the same pid), and the pids that ran it."""
     starts: dict[str, int] = {}
+    pids: dict[str, list[str]] = {}
     open_: dict[tuple[str, str], int] = {}
     lines = log.read_text().splitlines() if log.exists() else []
     for line in lines:
@@ -95,6 +96,7 @@ def stub_log(log: Path) -> tuple[dict[str, int], dict[str, int]]:
         key = f"{stage} {digest}"
         if event == "start":
             starts[key] = starts.get(key, 0) + 1
+            pids.setdefault(key, []).append(pid)
             open_[(key, pid)] = open_.get((key, pid), 0) + 1
         elif event == "end":
             open_[(key, pid)] -= 1
@@ -102,4 +104,4 @@ def stub_log(log: Path) -> tuple[dict[str, int], dict[str, int]]:
     for (key, _), count in open_.items():
         if count:
             killed[key] = killed.get(key, 0) + count
-    return starts, killed
+    return starts, killed, pids

@@ -77,6 +77,7 @@ def test_fault_campaign(tmp_path, own_nats, s3_server, s3_credentials) -> None:
     nats = own_nats
     pools: dict[str, servers.Process] = {}
     orchestrators: list[servers.Process] = []
+    killed_pids: set[str] = set()
     counts = {"worker kills": 0, "worker restarts": 0, "nats restarts": 0, "orchestrator kills": 0}
     try:
         options = {"ack_wait_s": 3.0, "heartbeat_s": 0.5, "max_deliver": 10}
@@ -104,6 +105,7 @@ def test_fault_campaign(tmp_path, own_nats, s3_server, s3_credentials) -> None:
                 asyncio.run(bus_call(url, lambda bus: bus.publish_raw_job("metrics", poison, "poison-1")))
             if now >= next_kill:
                 name = rng.choice(sorted(pools))
+                killed_pids.add(str(pools[name].pid))
                 pools[name].kill()
                 counts["worker kills"] += 1
                 pools[name] = fleetkit.restart(pools[name], tmp_path)
@@ -155,9 +157,12 @@ def test_fault_campaign(tmp_path, own_nats, s3_server, s3_credentials) -> None:
         assert len(poisoned) == 1 and poisoned[0]["reason"] in {"input", "invalid-message"}
         assert "bogus" in poisoned[0]["error"] or "inputs" in poisoned[0]["error"]
 
-        starts, cut_short = fleetkit.stub_log(stub_log)
+        starts, cut_short, ran_in = fleetkit.stub_log(stub_log)
         assert len(starts) == ROOMS * 2 * 2  # each mesh and solve step of every room
-        over = {key: (count, cut_short.get(key, 0)) for key, count in starts.items() if count > 1 + cut_short.get(key, 0)}
+        # an execution counts as hit when its process was SIGKILLed afterwards: mid-stage (cut_short),
+        # while storing outputs, or before its ack cannot be told apart from outside; each allows one more
+        hits = {key: sum(pid in killed_pids for pid in pids) for key, pids in ran_in.items()}
+        over = {key: (count, hits[key]) for key, count in starts.items() if count > 1 + hits[key]}
         assert not over  # no step executed more often than one plus the kills that hit it
         redeliveries = sum(attempts.values()) - ROOMS * 5
         report = {**counts, "S3 requests": proxy.counts["requests"], "injected 503": proxy.counts["503"],
