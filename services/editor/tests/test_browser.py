@@ -178,3 +178,21 @@ def test_library_add_table_size_duplicate_and_help(served, chromium, open_editor
     assert hook(page, "dirty")
     page.keyboard.press("Control+z")
     assert selected["id"] in hook(page, "objectIds()") and not hook(page, "dirty")
+
+    # another tab saves revision 3 (through the API); this page's save is refused, then Overwrite wins
+    import httpx
+
+    with httpx.Client(base_url=f"http://127.0.0.1:{served.port}", headers={"Authorization": f"Bearer {served.token}"}) as api:
+        body = api.get("/api/scene").json()
+        body["scene"]["name"] = "saved by another tab"
+        assert api.put("/api/scene", json=body).json()["revision"] == 3
+    click_item(page, "chair-001")
+    page.keyboard.press("r")
+    page.keyboard.press("Control+s")
+    page.locator("#banner").wait_for(state="visible")
+    assert "Another tab saved: the scene is at revision 3" in page.locator("#banner").inner_text()
+    page.locator("#banner").get_by_role("button", name="Overwrite").click()
+    page.wait_for_function("window.__roomflowEditor.revision === 4 && !window.__roomflowEditor.dirty")
+    overwritten = Scene.model_validate_json((scene_dir / "scene.json").read_bytes())
+    assert overwritten.name != "saved by another tab"
+    assert overwritten.object("chair-001").pose.yaw_deg == pytest.approx(180.0)
