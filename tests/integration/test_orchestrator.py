@@ -181,3 +181,16 @@ def test_worker_with_max_jobs_exits_after_one_job(tmp_path, own_nats) -> None:
         assert "--max-jobs" in worker.log()
     finally:
         worker.stop()
+
+
+@pytest.mark.slow
+def test_scheduling_throughput_grows_with_sleeping_stub_workers() -> None:
+    """1, 2 and 4 workers of a sleeping stub stage: the orchestrator keeps them busy (bench_orchestrator)."""
+    from roomflow.orchestrator.bench_orchestrator import measure
+
+    figures = measure(quick=True)
+    rates = {workers: rate for workers, rate, _ in figures["table"]}
+    print(f"\nthroughput steps/s: {rates}; overhead per step {figures['overhead_ms']:.0f} ms")
+    # loose bounds for a shared 2-core machine (make bench reports the figures against the targets)
+    assert rates[2] > 1.4 * rates[1] and rates[4] > 2.0 * rates[1]
+    assert figures["overhead_ms"] < 500

@@ -89,7 +89,8 @@ def _chain(steps: int, seconds: float, token: str) -> Submission:
     return Submission(spec=PipelineSpec(steps=chain))
 
 
-def main(quick: bool = False) -> None:
+def measure(quick: bool = False) -> dict:
+    """The figures: overhead per step (ms) and the throughput table [(workers, steps/s, span s)]."""
     chain_steps, step_s = (5, 0.1) if quick else (10, 0.1)
     runs, job_s = (8, 0.3) if quick else (16, 0.4)
     with tempfile.TemporaryDirectory(prefix="bench-orchestrator-") as folder:
@@ -140,12 +141,21 @@ def main(quick: bool = False) -> None:
         finally:
             for process in reversed(processes):
                 _stop(process)
+    return {"chain_steps": chain_steps, "step_s": step_s, "wall_s": wall, "stage_s": stage_s,
+            "overhead_ms": overhead_ms, "to_worker_ms": to_worker[len(to_worker) // 2],
+            "to_next_ms": to_next[len(to_next) // 2], "runs": runs, "job_s": job_s, "table": table}
+
+
+def main(quick: bool = False) -> None:
+    figures = measure(quick)
+    chain_steps, step_s, wall, stage_s = (figures[k] for k in ("chain_steps", "step_s", "wall_s", "stage_s"))
+    overhead_ms, runs, job_s, table = (figures[k] for k in ("overhead_ms", "runs", "job_s", "table"))
+    to_worker, to_next = figures["to_worker_ms"], figures["to_next_ms"]
     print(f"orchestration overhead: chain of {chain_steps} stubsleep steps x {step_s:.2f} s, one worker, "
           "nats-server + orchestrator on 127.0.0.1, folder store")
     print(f"  run wall {wall:.2f} s, stage time {stage_s:.2f} s -> overhead per step {overhead_ms:.1f} ms "
           "(target <= 50 ms)")
-    print(f"  median queued -> stage start {to_worker[len(to_worker) // 2]:.1f} ms; "
-          f"result -> next step queued {to_next[len(to_next) // 2]:.1f} ms")
+    print(f"  median queued -> stage start {to_worker:.1f} ms; result -> next step queued {to_next:.1f} ms")
     print(f"scheduling throughput: {runs} one-step runs x {job_s:.2f} s (sleeping stubs)")
     base = table[0][1]
     for count, rate, span in table:
