@@ -127,3 +127,20 @@ def test_tier_risers_are_stripped_like_walls():
     fragment = Fragment(np.vstack([riser, seat]), np.zeros((800, 3), np.uint8), [0])
     kept = _without_structure(fragment, shell, 0.015, 0.03, 0.02, NominalSize.from_extents((0.5, 0.5, 0.9)))
     assert sum(len(f) for f in kept) == 300
+
+
+def test_a_fragment_whose_top_is_a_sliver_is_no_table():
+    """A table leg with a few stray points around it (random-classroom-3 through the oracle chain: a
+    0.05 x 0.00 m 'table'): its footprint passes the size classes, its top does not."""
+    from roomflow.fit.fit_scene import fit_scene
+    from roomflow.fit.fragments import Fragment
+    from roomflow.fit.instances_io import CategoryInstances
+
+    rng = np.random.default_rng(3)
+    leg = np.column_stack([rng.uniform(2.0, 2.05, 1400), rng.uniform(2.0, 2.05, 1400), rng.uniform(0.06, 0.71, 1400)])
+    ring = np.column_stack([rng.uniform(1.8, 2.25, 20), rng.uniform(1.8, 2.25, 20), np.full(20, 0.3)])
+    points = np.vstack([leg, ring])
+    sliver = Fragment(points, np.zeros((len(points), 3), np.uint8), [0])
+    shell = RoomShell(size=(5.0, 5.0, 2.8))
+    scene, report = fit_scene({"table": CategoryInstances("table", [sliver], 0.01)}, shell, FitParams())
+    assert report.steps["table_thin_top_dropped"] == 1 and not scene.objects

@@ -226,7 +226,11 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
                       duplicates=False) if "table" in instances else []
     started = time.perf_counter()
     table_items = progress.track(tables, desc="fitting tables") if progress is not None else tables
-    placements += [fit_table(fragment, _floor_for(fragment, shell), table_settings) for fragment in table_items]
+    fitted_tables = [fit_table(fragment, _floor_for(fragment, shell), table_settings) for fragment in table_items]
+    # sized on the top: a fragment whose top is a sliver (a leg, an edge seen through a mask) is no table
+    smallest_top = params.thin_ratio.get("table", 0.3) * min(params.table_nominal_size[:2])
+    placements += [p for p in fitted_tables if min(p.size[:2]) >= smallest_top]
+    report.steps["table_thin_top_dropped"] = len(fitted_tables) - len(placements)
     surfaces = table_surface_tree(placements)
     chairs = [f for f in chair_fragments  # not a table leg or top seen through a chair mask
               if share_on_tables(f.points, surfaces, params.on_table_distance_m) < params.on_table_share]
