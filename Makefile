@@ -41,7 +41,7 @@ $(VENV)/.installed: pyproject.toml
 # Replace setuptools' editable finder by one .pth line per source root.
 source-paths:
 	@site=$$($(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])"); \
-	rm -f $$site/__editable__*roomflow*; \
+	rm -f $$site/__editable__*roomflow*; rm -rf $(CURDIR)/roomflow.egg-info; \
 	{ echo "$(CURDIR)/shared"; for d in $(CURDIR)/services/*/; do echo "$${d%/}"; done; } > $$site/roomflow-source.pth
 
 # The editor page (services/editor/web: three.js + esbuild from npm) bundled into the package's
