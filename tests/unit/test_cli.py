@@ -48,3 +48,16 @@ def test_whatif_rejects_an_unknown_configuration_before_meshing(tmp_path: Path) 
     bad = run("whatif", "--scene", str(tmp_path / "scene.json"), "--out", str(tmp_path / "o"), "--configuration", "nope")
     assert bad.returncode == 2 and "no configuration 'nope' (known: empty)" in bad.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_whatif_on_a_scene_without_configurations_says_so(tmp_path: Path) -> None:
+    (tmp_path / "scene.json").write_text(json.dumps({"shell": {"size": [3.0, 3.0, 2.6]}, "configurations": []}))
+    bad = run("whatif", "--scene", str(tmp_path / "scene.json"), "--out", str(tmp_path / "o"))
+    assert bad.returncode == 2 and "the scene has no configurations to simulate" in bad.stderr
+    assert "Traceback" not in bad.stderr and not (tmp_path / "o").exists()
+
+
+def test_run_on_a_missing_capture_creates_nothing(tmp_path: Path) -> None:
+    bad = run("run", str(tmp_path / "missing.mp4"), "--out", str(tmp_path / "out"))
+    assert bad.returncode == 2 and "does not exist" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "out").exists()

@@ -98,5 +98,7 @@ def ingest(ctx: StageContext, params: IngestParams) -> dict[str, Path]:
         ctx.figures["metres_per_frame"] = round(step * params.walking_speed_m_s * interval, 3)
     ctx.figures.update(kept=len(frames), source_frames=source.count, step=step,
                        dropped_blurred=len(scored_windows) - len(keep))
+    if source.warnings:
+        ctx.figures["warnings"] = list(source.warnings)  # e.g. a truncated video: shown in the run report
     ctx.log.info("ingest: kept %d of %d frames (step %d)", len(frames), source.count, step)
     return {"frames": out}

@@ -50,25 +50,33 @@ class RunSummary(BaseModel):
     error: str | None = None
 
 
+def check_capture(capture: Path) -> None:
+    """InputError unless ``capture`` is a folder or a video file (nothing is written)."""
+    capture = Path(capture)
+    if capture.is_dir() or (capture.is_file() and capture.suffix.lower() in VIDEO_SUFFIXES):
+        return
+    hint = "pass a 360 video, a folder of equirect frames, or a `roomflow synth` output folder"
+    if not capture.exists():
+        raise InputError(f"capture {capture} does not exist", hint=hint)
+    raise InputError(f"capture {capture} is neither a folder nor a video ({', '.join(sorted(VIDEO_SUFFIXES))})",
+                     hint=hint)
+
+
 def stage_capture(capture: Path, staging: Path) -> Path:
     """A capture folder for the store: a folder as is, a single video wrapped in a folder."""
     capture = Path(capture)
+    check_capture(capture)
     if capture.is_dir():
         return capture
-    if capture.is_file() and capture.suffix.lower() in VIDEO_SUFFIXES:
-        staging.mkdir(parents=True, exist_ok=True)
-        target = staging / f"video{capture.suffix.lower()}"
-        if target.exists():
-            target.unlink()
-        try:
-            target.hardlink_to(capture)
-        except OSError:
-            shutil.copyfile(capture, target)
-        return staging
-    if not capture.exists():
-        raise InputError(f"capture {capture} does not exist", hint="pass a 360 video, a folder of equirect frames, or a `roomflow synth` output folder")
-    raise InputError(f"capture {capture} is neither a folder nor a video ({', '.join(sorted(VIDEO_SUFFIXES))})",
-                     hint="pass a 360 video, a folder of equirect frames, or a `roomflow synth` output folder")
+    staging.mkdir(parents=True, exist_ok=True)
+    target = staging / f"video{capture.suffix.lower()}"
+    if target.exists():
+        target.unlink()
+    try:
+        target.hardlink_to(capture)
+    except OSError:
+        shutil.copyfile(capture, target)
+    return staging
 
 
 def _print_step(step: Step, result) -> None:
@@ -85,6 +93,7 @@ def run_capture(capture: Path, out: Path, config: RunConfig, executor=None,
     """
     started = time.monotonic()
     out = Path(out)
+    check_capture(capture)  # a bad capture path is one line, before OUT or its store is created
     out.mkdir(parents=True, exist_ok=True)
     store = store if store is not None else FolderStore(out / "store")
     folder = stage_capture(capture, out / ".capture-staging")

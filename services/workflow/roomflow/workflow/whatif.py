@@ -32,6 +32,11 @@ def cmd_whatif(args: argparse.Namespace) -> int:
 
     scene = load_model(Scene, args.scene)
     names = args.configurations or [c.name for c in scene.configurations]
+    if not names:
+        from roomflow.core.errors import InputError
+
+        raise InputError(f"{args.scene}: the scene has no configurations to simulate",
+                         hint="add one in the editor (roomflow edit) or name one with --configuration")
     for name in names:
         scene.configuration(name)  # a clear error for an unknown name, before any meshing
     out = Path(args.out)
