@@ -78,10 +78,10 @@ class Processes:
         return self.start(name, argv).pid
 
     def stop_all(self) -> None:
+        """Last started first (orchestrator, workers, then S3 and NATS, which the others drain into)."""
         for name, (process, _) in reversed(list(self.started.items())):
             if process.poll() is None:
                 os.kill(process.pid, signal.SIGTERM)
-        for name, (process, _) in self.started.items():
             try:
                 process.wait(timeout=15)
             except subprocess.TimeoutExpired:
