@@ -29,6 +29,14 @@ INJECTIONS = {
     "Product code never imports the test helpers": (
         "services/instance/roomflow/instance/stage.py", "import roomflow.testing.boxscene",
         "roomflow.instance.stage -> roomflow.testing.boxscene"),
+    "Applications (run workflow, editor, orchestrator, fleet) compose stages by name": (
+        "services/fleet/roomflow/fleet/ashrae.py", "import roomflow.synth.spec",
+        "roomflow.fleet.ashrae -> roomflow.synth.spec"),
+    "Stages never import an application": (
+        "services/mesh/roomflow/mesh/stage.py", "import roomflow.workflow.run", "roomflow.mesh.stage -> roomflow.workflow.run"),
+    "Applications layered": (
+        "services/workflow/roomflow/workflow/pictures.py", "import roomflow.orchestrator.client",
+        "roomflow.workflow.pictures -> roomflow.orchestrator.client"),
     "Only the bus adapter talks NATS": (
         "services/lift/roomflow/lift/stage.py", "import nats", "roomflow.lift.stage -> nats"),
 }

@@ -100,7 +100,7 @@ def render_rooms(folder: Path, count: int) -> list[Path]:
     captures = []
     for index in range(count):
         job = StageJob(job_id=f"fleet-demo-{index}", run_id="fleet-demo", stage="synth",
-                       params={"spec": sample_spec(index).model_dump(mode="json"), "frames": 6, "width": 512,
+                       params={"spec": sample_spec(index), "frames": 6, "width": 512,
                                "seed": index, "video": False})
         result = execute_job(job, store, work_root=folder / "render-work", show_bar=False)
         if not result.ok:

@@ -6,34 +6,39 @@ or two in every third room, so rooms differ in volume, furniture placement and o
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import yaml
 
 
-def sample_spec(index: int):
-    from roomflow.synth.spec import VentSpec, preset_spec
+SAMPLE_ROOM = Path(__file__).with_name("sample_room.yaml")
 
-    spec = preset_spec("tiny")
-    lx, ly, h = spec.size
-    size = (round(lx + 0.25 * index, 2), round(ly + 0.15 * index, 2), h)
-    vents = [VentSpec(kind="supply", centre=(0.9, 0.9)), VentSpec(kind="exhaust", centre=(size[0] - 0.6, size[1] - 0.5))]
+
+def sample_spec(index: int) -> dict:
+    """The synth RoomSpec (a mapping, validated by the synth stage) of sample room ``index``."""
+    spec = yaml.safe_load(SAMPLE_ROOM.read_text())
+    lx, ly, h = spec["size"]
+    size = [round(lx + 0.25 * index, 2), round(ly + 0.15 * index, 2), h]
+    vents = [{"kind": "supply", "centre": [0.9, 0.9]}, {"kind": "exhaust", "centre": [size[0] - 0.6, size[1] - 0.5]}]
     if index % 3 == 2:
-        vents.append(VentSpec(kind="supply", centre=(size[0] - 0.9, 0.9)))
-    return spec.model_copy(update={"name": f"tiny-{index}", "size": size, "vents": vents})
+        vents.append({"kind": "supply", "centre": [size[0] - 0.9, 0.9]})
+    return {**spec, "name": f"tiny-{index}", "size": size, "vents": vents}
 
 
 def write_sample_scenes(folder: Path, count: int) -> list[Path]:
-    """scene-<i>.json (true scenes of the sample rooms, no rendering) in ``folder``."""
-    from roomflow.synth.layout import build_room
+    """scene-<i>.json (true scenes of the sample rooms, no rendering: the synth stage with 0 frames)."""
+    from roomflow.core.local_run import run_stage_locally
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for index in range(count):
-        scene = build_room(sample_spec(index), seed=index).scene
+        run = run_stage_locally("synth", {}, {"spec": sample_spec(index), "seed": index, "frames": 0, "video": False},
+                                folder / ".synth" / str(index))
         path = folder / f"scene-{index}.json"
-        path.write_text(scene.model_dump_json(indent=1))
+        shutil.copyfile(run.outputs["capture"] / "truth" / "scene.json", path)
+        path.chmod(0o644)
         paths.append(path)
     return paths
 
