@@ -36,7 +36,7 @@ def test_stage_command_runs_and_bad_param_is_one_line(tmp_path: Path) -> None:
 def test_help_for_every_command() -> None:
     top = run("--help")
     assert top.returncode == 0
-    commands = ["stages", "stage", "pipeline", "worker", "schemas", "demo", "run", "whatif"]
+    commands = ["stages", "stage", "pipeline", "worker", "schemas", "demo", "run", "whatif", "validate", "export"]
     for command in commands:
         assert command in top.stdout
         assert run(command, "--help").returncode == 0
@@ -61,3 +61,11 @@ def test_run_on_a_missing_capture_creates_nothing(tmp_path: Path) -> None:
     bad = run("run", str(tmp_path / "missing.mp4"), "--out", str(tmp_path / "out"))
     assert bad.returncode == 2 and "does not exist" in bad.stderr and "Traceback" not in bad.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_export_has_its_own_entry_point() -> None:
+    """`roomflow export` is registered as itself, not as a side effect of loading `validate`."""
+    from importlib.metadata import entry_points
+
+    points = {point.name: point.value for point in entry_points(group="roomflow.commands")}
+    assert points.get("export") == "roomflow.solve.export:register"

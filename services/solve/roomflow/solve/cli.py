@@ -88,7 +88,3 @@ def register(commands) -> None:
     mesh.add_argument("--base-cell", type=float, default=None, help="coarsest base cell, m (default: the preset's)")
     mesh.add_argument("--solve-params", default=None, help="extra solve params as JSON")
     mesh.set_defaults(func=cmd_mesh)
-    # `roomflow export` rides on this entry point (no new entry point needs a reinstall of the metadata)
-    from roomflow.solve.export import register_export
-
-    register_export(commands)

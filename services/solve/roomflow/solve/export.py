@@ -69,7 +69,8 @@ def cmd_export(args) -> int:
     return 0
 
 
-def register_export(commands) -> None:
+def register(commands) -> None:
+    """Entry point ``export`` of group ``roomflow.commands``."""
     parser = commands.add_parser("export", help="a run's solved configurations as plain OpenFOAM cases (.foam files)")
     parser.add_argument("run", help="a run's output folder (manifest.json + store/)")
     parser.add_argument("--out", required=True, help="folder for one case folder per configuration")
