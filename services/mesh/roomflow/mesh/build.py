@@ -116,8 +116,11 @@ def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_di
 
     Raises InputError before meshing for a bad configuration, vent or monitor, or a
     non-watertight object; RoomflowError if an OpenFOAM step or checkMesh fails (logs kept
-    under ``case_dir/logs``)."""
-    scene.configuration(configuration)
+    under ``case_dir/logs``). A configuration the scene flags ``thermal`` is meshed castellated
+    (snap off, whatever ``settings`` say) and its case info carries the flag to the solve stage."""
+    thermal = scene.configuration(configuration).thermal is True
+    if thermal:  # the buoyant solve diverges on cells snapped to furniture (roomflow.solve.thermal)
+        settings = settings.model_copy(update={"snap": False})
     _check_vents(scene, settings)
     case_dir = Path(case_dir)
     logs = case_dir / "logs"
@@ -190,6 +193,6 @@ def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_di
                     cells=report.cells, base_cell_m=settings.base_cell_m, patches=patches,
                     monitors={m.id: m.position for m in scene.monitors},
                     wall_patches=sorted(set(report.patch_faces) - {p.id for p in patches}), occupants=occupants,
-                    snapped=settings.snap and bool(surfaces))
+                    snapped=settings.snap and bool(surfaces), thermal=thermal)
     (case_dir / CASE_INFO_NAME).write_text(info.model_dump_json(indent=1))
     return info, report

@@ -237,7 +237,7 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     if monitor_names:
         flows["monitor_U"] = probes_function(list(info.monitors.values()), ("U",))
     sources = None
-    if params.thermal.enabled:
+    if params.thermal.enabled or info.thermal:  # the run's --thermal, or the scene's flag on this configuration
         sources = prepare_thermal(steady, info, groups, physics, params.thermal, flows, logs, params.ranks)
     else:
         write_steady_case(steady, groups, physics, flows, ranks=params.ranks)

@@ -18,6 +18,8 @@ def register(commands) -> None:
     parser.add_argument("--config", help="run config (JSON or YAML: backends, params per stage, configurations)")
     parser.add_argument("--configuration", action="append", dest="configurations", metavar="NAME",
                         help="scene configuration to simulate (repeatable; default: empty and chairs+tables)")
+    parser.add_argument("--thermal", action="store_true",
+                        help="buoyant solve with the occupants' heat for every configuration (castellated meshes)")
     parser.add_argument("--bus", metavar="NATS_URL",
                         help="run every stage on the workers behind this NATS server (needs --store)")
     parser.add_argument("--store", metavar="URL",
@@ -35,6 +37,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = load_run_config(Path(args.config) if args.config else None, args.backend, args.until)
     if args.configurations:
         config.configurations = args.configurations
+    if args.thermal:
+        config.thermal = True
     if args.bus and not args.store:
         from roomflow.core.errors import InputError
 

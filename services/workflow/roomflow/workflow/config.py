@@ -35,6 +35,9 @@ class RunConfig(BaseModel):
                                       description="scene configurations to simulate")
     until: str | None = Field(default=None, description="stop after this stage")
     mesh_preset: str = Field(default="coarse", description="mesh preset: coarse | default")
+    thermal: bool = Field(default=False, description=(
+        "buoyant solve with occupant heat for every configuration (solve param thermal.enabled, mesh snap off); "
+        "without it a configuration the scene flags `thermal: true` is still solved buoyant"))
 
     def stage_params(self, stage: str) -> dict[str, Any]:
         params = dict(self.params.get(stage, {}))

@@ -37,16 +37,26 @@ def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
     if "mesh" in wanted:
         last_cfd = "metrics" if "metrics" in wanted else ("solve" if "solve" in wanted else "mesh")
         steps += cfd_steps("fit.scene", config.configurations, {**p("mesh"), "preset": config.mesh_preset},
-                           p("solve"), p("metrics"), until=last_cfd)
+                           with_thermal(p("solve"), config.thermal), p("metrics"), until=last_cfd)
     return PipelineSpec(steps=steps)
+
+
+def with_thermal(solve_params: dict, thermal: bool) -> dict:
+    """``solve_params`` with ``thermal.enabled`` on when ``thermal`` (``--thermal``), else as they are."""
+    if not thermal:
+        return dict(solve_params)
+    return {**solve_params, "thermal": {**solve_params.get("thermal", {}), "enabled": True}}
 
 
 def cfd_steps(scene_source: str, configurations: list[str], mesh_params: dict, solve_params: dict,
               metrics_params: dict | None = None, until: str = "metrics") -> list[Step]:
     """mesh-<name> and solve-<name> per configuration, then one metrics step comparing them all;
     ``scene_source`` is where the scene comes from ('fit.scene' or '@scene'); ``until`` is mesh,
-    solve or metrics."""
+    solve or metrics. A thermal solve (``thermal.enabled``) meshes castellated (``snap`` false unless
+    given): the buoyant solver diverges on snapped furniture cells."""
     steps = []
+    if (solve_params.get("thermal") or {}).get("enabled"):
+        mesh_params = {"snap": False, **mesh_params}
     for name in configurations:
         mesh_id = config_step_id("mesh", name)
         steps.append(Step(id=mesh_id, stage="mesh", inputs={"scene": scene_source},

@@ -20,13 +20,16 @@ def register_whatif(commands) -> None:
                         help="configuration to simulate (repeatable; default: all in the scene)")
     parser.add_argument("--preset", default="coarse", help="mesh preset: coarse | default")
     parser.add_argument("--iterations", type=int, default=1000, help="SIMPLE iterations (fixed budget)")
+    parser.add_argument("--thermal", action="store_true",
+                        help="buoyant solve with the occupants' heat for every configuration (castellated meshes); "
+                             "without it, configurations with `thermal: true` in scene.json are still solved buoyant")
     parser.set_defaults(func=cmd_whatif)
 
 
 def cmd_whatif(args: argparse.Namespace) -> int:
     from roomflow.core.contracts.loading import load_model
     from roomflow.core.contracts.scene import Scene
-    from roomflow.workflow.steps import cfd_steps
+    from roomflow.workflow.steps import cfd_steps, with_thermal
     from roomflow.core.runner import PipelineSpec, run_pipeline
     from roomflow.core.store.folder import FolderStore
 
@@ -41,7 +44,8 @@ def cmd_whatif(args: argparse.Namespace) -> int:
         scene.configuration(name)  # a clear error for an unknown name, before any meshing
     out = Path(args.out)
     store = FolderStore(out / "store")
-    steps = cfd_steps("@scene", names, {"preset": args.preset}, {"iterations": args.iterations})
+    steps = cfd_steps("@scene", names, {"preset": args.preset},
+                      with_thermal({"iterations": args.iterations}, args.thermal))
     manifest = run_pipeline(PipelineSpec(steps=steps), store, given={"scene": store.put_file(Path(args.scene))},
                             manifest_path=out / "manifest.json",
                             on_step=lambda step, result: print(
@@ -50,12 +54,13 @@ def cmd_whatif(args: argparse.Namespace) -> int:
     store.materialize(manifest.output("metrics", "metrics"), out / "metrics.json")
     store.materialize(manifest.output("metrics", "report"), out / "report.html")
     metrics = json.loads((out / "metrics.json").read_text())
-    print(f"\n{'configuration':<16}{'monitor':<16}{'t50 s':>8}{'t80 s':>8}{'t90 s':>8}{'AUC s':>8}{'ACH':>7}")
+    print(f"\n{'configuration':<16}{'physics':<11}{'monitor':<16}{'t50 s':>8}{'t80 s':>8}{'t90 s':>8}{'AUC s':>8}"
+          f"{'ACH':>7}")
     for row in metrics["what_if"]:
         t50 = "-" if row["t50_s"] is None else f"{row['t50_s']:.1f}"
         t80 = "-" if row["t80_s"] is None else f"{row['t80_s']:.1f}"
         t90 = "-" if row["t90_s"] is None else f"{row['t90_s']:.1f}"
-        print(f"{row['configuration']:<16}{row['monitor_id']:<16}{t50:>8}{t80:>8}{t90:>8}"
+        print(f"{row['configuration']:<16}{row.get('physics', 'isothermal'):<11}{row['monitor_id']:<16}{t50:>8}{t80:>8}{t90:>8}"
               f"{row['auc_s']:>8.1f}{row['air_changes_per_hour']:>7.2f}")
     print(f"report: {out / 'report.html'}")
     return 0

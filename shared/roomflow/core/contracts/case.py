@@ -59,6 +59,8 @@ class CaseInfo(BaseModel):
     wall_patches: list[str]
     occupants: list[OccupantInfo] = Field(default_factory=list)
     snapped: bool = Field(default=True, description="cells snapped to furniture/people surfaces (False: castellated)")
+    thermal: bool = Field(default=False, description="the scene flags this configuration thermal: the solve stage "
+                                                     "runs the buoyant solve on it (as with thermal.enabled)")
 
 
 def load_case_info(case_dir: Path) -> CaseInfo:

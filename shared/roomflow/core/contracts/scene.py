@@ -256,6 +256,9 @@ class Configuration(_Strict):
     object_ids: list[str] = Field(default_factory=list)
     occupant_ids: list[str] = Field(default_factory=list)
     description: str = ""
+    thermal: bool | None = Field(default=None, description=(
+        "solve this configuration buoyant (occupant heat, cooler supply air; meshed castellated) when true, "
+        "isothermal when false; unset: as the run says (`--thermal` / solve param thermal.enabled)"))
 
 
 class Scene(_Strict):

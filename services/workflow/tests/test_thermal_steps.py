@@ -1,0 +1,29 @@
+"""`--thermal` (RunConfig.thermal / whatif --thermal): every configuration's solve runs buoyant
+and its mesh castellated; without it the steps carry no thermal params."""
+
+from __future__ import annotations
+
+from roomflow.workflow.config import RunConfig, validate_run_config
+from roomflow.workflow.steps import build_pipeline, cfd_steps, with_thermal
+
+
+def _params(spec, stage: str) -> list[dict]:
+    return [step.params for step in spec.steps if step.stage == stage]
+
+
+def test_run_thermal_sets_every_solve_and_mesh() -> None:
+    config = validate_run_config(RunConfig(thermal=True, params={"solve": {"thermal": {"supply_temperature_c": 16}}}))
+    spec = build_pipeline(config, has_truth=False)
+    solves, meshes = _params(spec, "solve"), _params(spec, "mesh")
+    assert len(solves) == len(meshes) == 2
+    assert all(p["thermal"] == {"supply_temperature_c": 16, "enabled": True} for p in solves)
+    assert all(p["snap"] is False for p in meshes)
+    plain = build_pipeline(validate_run_config(RunConfig()), has_truth=False)
+    assert all("thermal" not in p for p in _params(plain, "solve")) and all("snap" not in p for p in _params(plain, "mesh"))
+
+
+def test_whatif_thermal_and_an_explicit_snap() -> None:
+    steps = cfd_steps("@scene", ["a"], {"preset": "coarse"}, with_thermal({"iterations": 9}, True))
+    assert steps[0].params["snap"] is False and steps[1].params["thermal"] == {"enabled": True}
+    kept = cfd_steps("@scene", ["a"], {"snap": True}, with_thermal({}, True))
+    assert kept[0].params["snap"] is True  # given: the solve then refuses the snapped mesh with its fix
