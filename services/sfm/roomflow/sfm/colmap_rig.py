@@ -123,12 +123,16 @@ def rig_config(rig: RigParams):
 
 
 def _count_rows(database: Path, table: str) -> int:
-    """Rows of a COLMAP database table, read-only (0 while COLMAP holds the file locked)."""
+    """Rows of a COLMAP database table as far as its main file holds them (0 when unreadable).
+
+    Opened ``immutable``: no lock and no mapping of the WAL's -shm file, which COLMAP truncates when it
+    closes the database (a reader holding it mapped then dies of SIGBUS); rows still in the WAL are
+    counted once COLMAP checkpoints them, so the count lags a little."""
     import sqlite3
     from contextlib import closing
 
     try:
-        with closing(sqlite3.connect(f"file:{database}?mode=ro", uri=True, timeout=0.2)) as connection:
+        with closing(sqlite3.connect(f"file:{database}?mode=ro&immutable=1", uri=True, timeout=0.2)) as connection:
             return int(connection.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0])
     except sqlite3.Error:
         return 0
