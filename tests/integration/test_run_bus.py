@@ -40,6 +40,10 @@ def cache_keys(out: Path) -> dict[str, str]:
     return {record["step"]: record["result"]["cache_key"] for record in manifest["steps"]}
 
 
+def _steps(out: Path) -> dict[str, dict]:
+    return {record["step"]: record for record in json.loads((out / "manifest.json").read_text())["steps"]}
+
+
 def test_bus_run_matches_in_process(tmp_path, nats_server, s3_store_url, monkeypatch) -> None:
     monkeypatch.setenv("WM_PROJECT_DIR", "/usr/share/openfoam")
     capture = render_capture(tmp_path / "render", "tiny", frames=6, width=512, seed=0)
@@ -65,12 +69,16 @@ def test_bus_run_matches_in_process(tmp_path, nats_server, s3_store_url, monkeyp
     assert not (bus / "store").exists()  # every artifact went to S3
     local_keys, bus_keys = cache_keys(local), cache_keys(bus)
     assert set(bus_keys) == set(local_keys)
-    # the meshed case folder carries OpenFOAM logs (times, paths): its tree differs between any two
-    # runs, in-process ones too, so solve and metrics get other inputs; every step before it has
-    # byte-equal inputs and must have the same key, and every key is the one this process computes
-    downstream_of_case = {"solve-empty", "metrics"}
-    assert {step: key for step, key in bus_keys.items() if step not in downstream_of_case} == \
-        {step: key for step, key in local_keys.items() if step not in downstream_of_case}
+    # every step up to solve has byte-equal inputs (the meshed case keeps no logs or timings) and the
+    # same key; metrics reads solve's results, which carry its logs and wall times (case_info.json),
+    # so only its inputs' names and its params are compared; every key is the one this process computes
+    assert {step: key for step, key in bus_keys.items() if step != "metrics"} == \
+        {step: key for step, key in local_keys.items() if step != "metrics"}
+    local_steps, bus_steps = (_steps(out) for out in (local, bus))
+    assert local_steps["solve-empty"]["job"]["inputs"]["case"]["sha256"] == \
+        bus_steps["solve-empty"]["job"]["inputs"]["case"]["sha256"]
+    assert set(local_steps["metrics"]["job"]["inputs"]) == set(bus_steps["metrics"]["job"]["inputs"])
+    assert local_steps["metrics"]["job"]["params"] == bus_steps["metrics"]["job"]["params"]
     for record in json.loads((bus / "manifest.json").read_text())["steps"]:
         job = StageJob.model_validate(record["job"])
         spec, params = validate_job(job)

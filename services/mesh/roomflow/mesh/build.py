@@ -111,19 +111,20 @@ def _prepare_surfaces(scene: Scene, configuration: str, settings: MeshSettings, 
 
 
 def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_dir: Path,
-               progress: Progress | None = None) -> tuple[CaseInfo, MeshReport]:
+               progress: Progress | None = None, log_dir: Path | None = None) -> tuple[CaseInfo, MeshReport]:
     """Mesh ``configuration`` of ``scene`` into ``case_dir``; returns (case info, mesh report).
 
     Raises InputError before meshing for a bad configuration, vent or monitor, or a
     non-watertight object; RoomflowError if an OpenFOAM step or checkMesh fails (logs kept
-    under ``case_dir/logs``). A configuration the scene flags ``thermal`` is meshed castellated
+    in ``log_dir``, default ``case_dir/logs``; the mesh stage keeps them outside the case, whose
+    bytes then depend only on the scene and settings: the logs carry dates, hosts, paths and times). A configuration the scene flags ``thermal`` is meshed castellated
     (snap off, whatever ``settings`` say) and its case info carries the flag to the solve stage."""
     thermal = scene.configuration(configuration).thermal is True
     if thermal:  # the buoyant solve diverges on cells snapped to furniture (roomflow.solve.thermal)
         settings = settings.model_copy(update={"snap": False})
     _check_vents(scene, settings)
     case_dir = Path(case_dir)
-    logs = case_dir / "logs"
+    logs = Path(log_dir) if log_dir is not None else case_dir / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     seconds: dict[str, float] = {}
 
@@ -172,8 +173,7 @@ def build_case(scene: Scene, configuration: str, settings: MeshSettings, case_di
     step("createPatch", "createPatch", ["-overwrite"], 0.85)
     check_text = step("checkMesh", "checkMesh", ["-constant"], 0.9)
     report = parse_check_mesh(check_text)
-    report.seconds = seconds
-    (case_dir / "mesh_report.json").write_text(report.model_dump_json(indent=1))
+    report.seconds = seconds  # timings: in the returned report (the stage's mesh_report), never in the case
     if not report.ok or report.regions != 1:
         raise InputError(f"checkMesh failed for configuration {configuration!r}: {report.failed_checks or 'regions'}"
                          f" (log kept at {logs / 'log.checkMesh'})",

@@ -52,9 +52,11 @@ def load_scene(path: Path) -> Scene:
     return parse_model(Scene, data, "scene.json")
 
 
-@stage("mesh", version="3", params=MeshParams, inputs={"scene": "scene.json"},
-       outputs={"case": "meshed OpenFOAM case folder with roomflow_case.json",
-                "mesh_report": "checkMesh report JSON (cells, non-orthogonality, skewness, volume)"},
+@stage("mesh", version="4", params=MeshParams, inputs={"scene": "scene.json"},
+       outputs={"case": "meshed OpenFOAM case folder with roomflow_case.json (no logs or timings: its bytes, "
+                        "hence the solve's cache key, depend only on the scene and params)",
+                "mesh_report": "checkMesh report JSON (cells, non-orthogonality, skewness, volume, step seconds)",
+                "logs": "the OpenFOAM logs of the meshing (log.blockMesh ... log.checkMesh; no step reads them)"},
        resources="mpi")
 def mesh_stage(ctx: StageContext, params: MeshParams) -> dict[str, Path]:
     """Mesh one scene configuration with blockMesh + snappyHexMesh; vents cut into the ceiling."""
@@ -65,7 +67,10 @@ def mesh_stage(ctx: StageContext, params: MeshParams) -> dict[str, Path]:
     work = ctx.work_dir / "mesh_work"
     if work.exists():
         shutil.rmtree(work)
-    info, report = build_case(scene, params.configuration, settings, work, ctx.progress)
+    logs = ctx.output_path("logs")
+    if logs.exists():
+        shutil.rmtree(logs)
+    info, report = build_case(scene, params.configuration, settings, work, ctx.progress, log_dir=logs)
     case_dir = ctx.output_path("case")
     shutil.move(str(work), case_dir)
     report_path = ctx.output_path("mesh_report.json")
@@ -74,4 +79,4 @@ def mesh_stage(ctx: StageContext, params: MeshParams) -> dict[str, Path]:
                        max_skewness=report.max_skewness, volume_m3=info.volume_m3,
                        mesh_seconds=round(sum(report.seconds.values()), 2))
     ctx.progress.report(1.0, f"{report.cells} cells")
-    return {"case": case_dir, "mesh_report": report_path}
+    return {"case": case_dir, "mesh_report": report_path, "logs": logs}
