@@ -63,3 +63,15 @@ def test_report_html_opens_with_the_headline_and_marks_red(tmp_path):
     row = re.search(r"<tr class='untrusted'><td>chairs</td>.*?</tr>", page).group(0)
     assert "mark-bad" in row and "NOT CONVERGED" in row
     assert "<tr><td>empty</td>" in page  # the converged baseline is not flagged
+
+
+def test_a_gci_param_reaches_the_headline(tmp_path):
+    """metrics param gci_t50 (from `roomflow validate mesh`, via the run config's mesh_convergence)."""
+    from roomflow.testing.stages import run_stage
+
+    folder = write_results_folder(tmp_path / "empty", configuration="empty", end_time_s=1500.0, flux_from_zero=True)
+    outputs = run_stage("metrics", {"results:empty": folder}, tmp_path / "work", gci_t50={"empty": 0.031})
+    report = MetricsReport.model_validate_json(outputs["metrics"].read_text())
+    assert report.configurations["empty"].gci_t50 == 0.031
+    grid = {m.name: m for m in headlines(report)[0].marks}["GCI"]
+    assert grid.ok is True and grid.text == "GCI on t50 3.1 %"

@@ -27,3 +27,22 @@ def test_whatif_thermal_and_an_explicit_snap() -> None:
     assert steps[0].params["snap"] is False and steps[1].params["thermal"] == {"enabled": True}
     kept = cfd_steps("@scene", ["a"], {"snap": True}, with_thermal({}, True))
     assert kept[0].params["snap"] is True  # given: the solve then refuses the snapped mesh with its fix
+
+
+def test_a_validate_mesh_gci_reaches_the_metrics_params(tmp_path) -> None:
+    import json
+
+    import pytest
+
+    from roomflow.core.errors import InputError
+
+    summary = {"preset": "coarse", "configuration": "empty", "t50_volume_gci": 0.031, "refinement_ratio": 1.45,
+               "runs": [{"base_cell_m": 0.2}, {"base_cell_m": 0.29}, {"base_cell_m": 0.4205}]}
+    (tmp_path / "mc.json").write_text(json.dumps(summary))
+    spec = build_pipeline(validate_run_config(RunConfig(mesh_convergence=[str(tmp_path / "mc.json")])), False)
+    assert _params(spec, "metrics") == [{"gci_t50": {"empty": 0.031}}]
+    summary["runs"][0]["base_cell_m"] = 0.2 / 1.45 ** 2  # validated with the preset's own base cell: finer meshes
+    (tmp_path / "mc.json").write_text(json.dumps(summary))
+    with pytest.raises(InputError) as caught:
+        build_pipeline(validate_run_config(RunConfig(mesh_convergence=[str(tmp_path / "mc.json")])), False)
+    assert "finest mesh" in str(caught.value) and "--base-cell 0.4205" in caught.value.hint

@@ -28,6 +28,9 @@ class MetricsParams(StageParams):
                                  description="last fraction of the window the exponential tail is fitted to")
     baseline_configuration: str = Field(default="empty",
                                         description="what-if baseline (the first configuration when absent)")
+    gci_t50: dict[str, float] = Field(default_factory=dict, description=(
+        "configuration -> Roache GCI (fraction) of the room-average t50 from `roomflow validate mesh` "
+        "(mesh_convergence.json t50_volume_gci; run config mesh_convergence), shown in the headline"))
 
 
 @stage("metrics", version="2", params=MetricsParams,
@@ -54,6 +57,7 @@ def metrics_stage(ctx: StageContext, params: MetricsParams) -> dict[str, Path]:
         runs[configuration] = configuration_metrics(
             results, closure_tolerance=params.closure_tolerance, flux_integration=params.flux_integration,
             tail_fraction=params.tail_fraction, labels=labels)
+        runs[configuration].gci_t50 = params.gci_t50.get(configuration)
     baseline = params.baseline_configuration if params.baseline_configuration in runs else next(iter(runs))
     order = [baseline] + [name for name in scene_order if name in runs] + list(runs)
     runs = {name: runs[name] for name in dict.fromkeys(order)}  # baseline first, then the scene's order

@@ -38,6 +38,9 @@ class RunConfig(BaseModel):
     thermal: bool = Field(default=False, description=(
         "buoyant solve with occupant heat for every configuration (solve param thermal.enabled, mesh snap off); "
         "without it a configuration the scene flags `thermal: true` is still solved buoyant"))
+    mesh_convergence: list[str] = Field(default_factory=list, description=(
+        "mesh_convergence.json files of `roomflow validate mesh --preset P --configuration NAME` (P = mesh_preset): "
+        "their room-average t50 GCI shows in each configuration's headline (else 'none computed')"))
 
     def stage_params(self, stage: str) -> dict[str, Any]:
         params = dict(self.params.get(stage, {}))

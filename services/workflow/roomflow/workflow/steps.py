@@ -37,8 +37,49 @@ def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
     if "mesh" in wanted:
         last_cfd = "metrics" if "metrics" in wanted else ("solve" if "solve" in wanted else "mesh")
         steps += cfd_steps("fit.scene", config.configurations, {**p("mesh"), "preset": config.mesh_preset},
-                           with_thermal(p("solve"), config.thermal), p("metrics"), until=last_cfd)
+                           with_thermal(p("solve"), config.thermal), with_gci(p("metrics"), config),
+                           until=last_cfd)
     return PipelineSpec(steps=steps)
+
+
+#: base cell of each mesh preset, m (as roomflow.mesh.build.PRESETS; workflow names no stage's code)
+PRESET_BASE_CELL_M = {"default": 0.08, "coarse": 0.2}
+
+
+def with_gci(metrics_params: dict, config: RunConfig) -> dict:
+    """``metrics_params`` with ``gci_t50`` per configuration read from ``config.mesh_convergence``
+    (InputError for a file that is not one, or whose finest mesh is not this run's: other preset or
+    base cell; `roomflow validate mesh --base-cell` = this run's base cell x ratio^2 makes it so)."""
+    if not config.mesh_convergence:
+        return dict(metrics_params)
+    import json
+    from pathlib import Path
+
+    from roomflow.core.errors import InputError
+
+    gci = dict(metrics_params.get("gci_t50", {}))
+    for name in config.mesh_convergence:
+        try:
+            summary = json.loads(Path(name).read_text())
+            preset, configuration, value = summary["preset"], summary["configuration"], summary["t50_volume_gci"]
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            raise InputError(f"mesh_convergence {name}: not a `roomflow validate mesh` mesh_convergence.json ({error})",
+                             hint="run roomflow validate mesh --scene SCENE --configuration NAME --out DIR "
+                                  "and name DIR/mesh_convergence.json") from None
+        if preset != config.mesh_preset:
+            raise InputError(f"mesh_convergence {name}: validated the {preset!r} preset, this run meshes "
+                             f"{config.mesh_preset!r}", hint=f"re-run roomflow validate mesh --preset {config.mesh_preset}")
+        base = config.params.get("mesh", {}).get("base_cell_m") or PRESET_BASE_CELL_M.get(config.mesh_preset)
+        finest = summary["runs"][0]["base_cell_m"] if summary.get("runs") else None
+        if base is None or finest is None or abs(finest / base - 1) > 1e-3:
+            ratio = summary.get("refinement_ratio", 1.45)
+            raise InputError(f"mesh_convergence {name}: its finest mesh has a {finest} m base cell, this run's {base} m "
+                             "(the GCI holds for the finest mesh of the three)",
+                             hint=f"re-run roomflow validate mesh --preset {config.mesh_preset} --ratio {ratio} "
+                                  f"--base-cell {round(base * ratio ** 2, 6) if base else 'B'}")
+        if value is not None:
+            gci[configuration] = value
+    return {**metrics_params, "gci_t50": gci}
 
 
 def with_thermal(solve_params: dict, thermal: bool) -> dict:
