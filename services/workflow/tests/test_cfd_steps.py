@@ -1,5 +1,5 @@
-"""`--thermal` (RunConfig.thermal / whatif --thermal): every configuration's solve runs buoyant
-and its mesh castellated; without it the steps carry no thermal params."""
+"""CFD steps of a run: `--thermal` (RunConfig.thermal / whatif --thermal) makes every configuration's solve
+buoyant and its mesh castellated; run config mesh_convergence brings a validate-mesh GCI to metrics."""
 
 from __future__ import annotations
 
