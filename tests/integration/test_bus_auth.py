@@ -17,11 +17,11 @@ from roomflow.core.contracts.job import StageJob
 from roomflow.core.errors import RoomflowError
 from roomflow.core.formats.cloud import make_cloud, save_cloud
 from roomflow.core.store.folder import FolderStore
+from roomflow.testing import k8s
 
 pytestmark = pytest.mark.integration
 
 USER, PASSWORD = "alice", "s3cret-nats-pw"
-K8S = Path(__file__).resolve().parents[2] / "deploy" / "k8s"
 
 
 def _start_nats(root: Path, argv: list[str], env: dict | None = None) -> servers.Process:
@@ -100,16 +100,17 @@ def test_a_client_with_a_wrong_password_in_the_url_gets_one_masked_error(auth_na
     assert f"nats://{USER}:***@" in str(caught.value)
 
 
-def test_the_k8s_manifests_run_nats_with_the_secret_and_workers_take_it_from_the_environment(tmp_path):
-    documents = [doc for path in sorted(K8S.glob("*.yaml")) for doc in yaml.safe_load_all(path.read_text()) if doc]
+@pytest.mark.parametrize("overlay", k8s.OVERLAYS)
+def test_the_k8s_manifests_run_nats_with_the_secret_and_workers_take_it_from_the_environment(tmp_path, overlay):
+    documents = k8s.render(overlay)
     secret = next(d for d in documents if d["kind"] == "Secret" and d["metadata"]["name"] == "roomflow-nats-auth")
     assert {"ROOMFLOW_NATS_USER", "ROOMFLOW_NATS_PASSWORD"} <= set(secret["stringData"])
-    workers = [d for d in documents if d["kind"] == "Deployment" and d["metadata"]["name"].endswith("-worker")]
+    workers = k8s.worker_pods(documents)
     assert workers
-    for doc in workers:
-        container = doc["spec"]["template"]["spec"]["containers"][0]
-        assert {"secretRef": {"name": "roomflow-nats-auth"}} in container["envFrom"], doc["metadata"]["name"]
-        assert not any("PASSWORD" in arg or "--pass" in arg for arg in container["args"])
+    for name, pod in workers.items():
+        container = pod["containers"][0]
+        assert {"secretRef": {"name": "roomflow-nats-auth"}} in container["envFrom"], name
+        assert not any("PASSWORD" in arg or "--pass" in arg for arg in container.get("args", []))
     nats = next(d for d in documents if d["kind"] == "StatefulSet" and d["metadata"]["name"] == "nats")
     container = nats["spec"]["template"]["spec"]["containers"][0]
     assert {"secretRef": {"name": "roomflow-nats-auth"}} in container["envFrom"]
