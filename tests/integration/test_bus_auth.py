@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 import servers
 from roomflow.core.bus.client import BusExecutor

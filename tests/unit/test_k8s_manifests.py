@@ -8,14 +8,13 @@ kubernetes-validate ships; KEDA objects (CRDs, no offline schema) are checked by
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 import yaml
 
 from roomflow.core.bus.subjects import JOBS_STREAM, consumer_name
 from roomflow.core.stages import stage_entry_points
-from roomflow.testing.k8s import K8S, render, worker_pods
+from roomflow.testing.k8s import render, worker_pods
 
 KUBERNETES_VERSION = "1.33.0"  # kubernetes-validate ships offline schemas for it
 BUILTIN = {"samplecloud", "voxeldown", "cloudstats"}
