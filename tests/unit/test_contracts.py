@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roomflow.core.contracts import (ArtifactRef, CameraSet, Configuration, MonitorPoint, Occupant, Pose,
+from roomflow.core.contracts import (ArtifactRef, CameraSet, MonitorPoint, Occupant, Pose,
                                 ProceduralTable, RoomShell, Scene, SceneObject, StageJob, StageResult,
                                 Tier, VentPatch, load_model, parse_model)
 from roomflow.core.errors import InputError

@@ -1,7 +1,6 @@
 """ingest: sharp-frame sampling from a video and from frame folders; clear errors for bad input."""
 
 import json
-from pathlib import Path
 
 import cv2
 import numpy as np

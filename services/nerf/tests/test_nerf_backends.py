@@ -2,7 +2,6 @@
 stereo pair geometry -- on data the tests make."""
 
 import json
-import os
 from pathlib import Path
 
 import cv2

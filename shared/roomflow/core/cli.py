@@ -26,7 +26,7 @@ def _parse_assignments(items: list[str] | None, what: str) -> dict[str, str]:
     result = {}
     for item in items or []:
         if "=" not in item:
-            raise RoomflowError(f"{what} {item!r} is not NAME=VALUE", hint=f"write it as NAME=VALUE")
+            raise RoomflowError(f"{what} {item!r} is not NAME=VALUE", hint="write it as NAME=VALUE")
         name, value = item.split("=", 1)
         result[name.strip()] = value
     return result

@@ -7,13 +7,11 @@ the ceiling vents -> checkMesh. The case folder gets ``roomflow_case.json`` (:cl
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import re
 import time
 from pathlib import Path
-from typing import Literal
 
 from pydantic import BaseModel, Field
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from roomflow.core.contracts.capture import CaptureManifest
+from roomflow.core.contracts.scene import Scene
 from roomflow.core.geometry.equirect import equirect_rays
 
 
@@ -55,7 +56,7 @@ def distance_figures(scene, points: np.ndarray) -> dict:
             "within_5cm": float(np.mean(distance < 0.05))}
 
 
-def horizontal_surfaces(truth: "Scene", min_height_m: float = 0.3, min_up: float = 0.9):
+def horizontal_surfaces(truth: Scene, min_height_m: float = 0.3, min_up: float = 0.9):
     """Open3D RaycastingScene of the upward faces of the truth furniture above ``min_height_m`` (seats,
     table tops: the surfaces a walk at eye height sees obliquely), or None without furniture."""
     import open3d as o3d

@@ -7,7 +7,6 @@ report.html, report.json, report_files/ (pictures), manifest.json.
 
 from __future__ import annotations
 
-import json
 import logging
 import shutil
 import sys

@@ -21,7 +21,7 @@ from roomflow.core.bus.subjects import (
     JOBS_STREAM, RESULTS_STREAM, ensure_streams, job_subject, progress_subject, result_subject,
 )
 from roomflow.core.contracts.job import StageJob, StageResult
-from roomflow.core.errors import RoomflowError, TransientError
+from roomflow.core.errors import TransientError
 
 log = logging.getLogger("roomflow.core.bus.client")
 T = TypeVar("T")
