@@ -155,10 +155,15 @@ def test_library_add_table_size_duplicate_and_help(served, chromium, open_editor
     assert hook(page, "selected") == {"kind": "patch", "id": "supply-1"}
     page.locator("#vent-width").fill("0.9")
     page.locator("#vent-width").dispatch_event("change")
+    page.locator("#vent-flow").fill("210")  # the design flow, L/s, as on the drawings
+    page.locator("#vent-flow").dispatch_event("change")
+    page.locator('[data-thermal="half-full"]').check()  # this configuration solved with the occupants' heat
     page.keyboard.press("Control+s")
     page.wait_for_function("window.__roomflowEditor.revision === 2")
     saved = Scene.model_validate_json((scene_dir / "scene.json").read_bytes())
-    assert next(p for p in saved.patches if p.id == "supply-1").size == pytest.approx((0.9, 0.6))
+    vent = next(p for p in saved.patches if p.id == "supply-1")
+    assert vent.size == pytest.approx((0.9, 0.6)) and vent.flow_lps == pytest.approx(210)
+    assert saved.configuration("half-full").thermal is True and saved.configuration("what-if").thermal is None
     names = [c.name for c in saved.configurations]
     assert names == ["empty", "chairs+tables", "furnished", "what-if", "half-full"]
     assert saved.configuration("what-if").object_ids == [o.id for o in saved.objects]

@@ -17,4 +17,4 @@ def test_edit_model_in_node() -> None:
         pytest.skip("node is not installed (make web installs it)")
     result = subprocess.run([node, "--test", "test/"], cwd=WEB, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-2000:]
-    assert "# fail 0" in result.stdout and "# pass 6" in result.stdout
+    assert "# fail 0" in result.stdout and "# pass 8" in result.stdout

@@ -175,6 +175,8 @@ function renderSelection() {
     rows.push(["size (m)", el("span", {},
       numberInput(item.size[0], 0.05, (v) => edit("vent size", (sc) => M.setPatchSize(sc, item.id, v, item.size[1])), { id: "vent-width", min: 0.05 }),
       " × ", numberInput(item.size[1], 0.05, (v) => edit("vent size", (sc) => M.setPatchSize(sc, item.id, item.size[0], v)), { id: "vent-depth", min: 0.05 }))]);
+    rows.push(["flow (L/s)", numberInput(M.patchFlowLps(item), 1, (v) => edit("vent flow", (sc) => M.setPatchFlow(sc, item.id, v)),
+      { id: "vent-flow", min: 1 })]);
   }
   const config = s.configurations.find((c) => c.name === app.active);
   if (config && (key.kind === "object" || key.kind === "occupant")) {
@@ -201,6 +203,9 @@ function renderConfigurations() {
       el("input", { type: "radio", name: "active-config", checked: c.name === app.active, onchange: () => switchTo(c.name) }),
       el("span", { class: "name", onclick: () => switchTo(c.name) }, c.name),
       el("span", { class: "info" }, `${c.object_ids.length} obj · ${c.occupant_ids.length} people`),
+      el("label", { class: "info", title: "solve this configuration with the occupants' heat (buoyant flow)" },
+        el("input", { type: "checkbox", "data-thermal": c.name, checked: c.thermal === true,
+          onchange: (event) => app.state.apply(`thermal ${c.name}`, (sc) => M.setThermal(sc, c.name, event.target.checked ? true : null)) }), " thermal"),
       running ? el("progress", { max: 1, value: job.progress, title: job.message }) : null,
       job && job.state === "failed" ? el("span", { class: "badge", title: job.error }, "failed") : null,
       el("button", { class: "sim", disabled: running, onclick: () => simulate(c.name), "data-simulate": c.name },

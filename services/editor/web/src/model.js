@@ -227,6 +227,26 @@ export function setPatchSize(scene, id, width, depth) {
     round(Math.min(Math.max(patch.centre[1], d / 2), ly - d / 2))];
 }
 
+/** The vent's design flow, L/s: its flow_lps, else |velocity_z| x nominal area (as the CFD imposes it). */
+export function patchFlowLps(patch) {
+  if (patch.flow_lps !== null && patch.flow_lps !== undefined) return patch.flow_lps;
+  const vz = patch.velocity ? Math.abs(patch.velocity[2]) : 0;
+  return round(vz * patch.size[0] * patch.size[1] * 1000);
+}
+
+/** Set a vent's design flow in L/s (> 0); the solver imposes it whatever faces the mesh cuts. */
+export function setPatchFlow(scene, id, lps) {
+  const patch = scene.patches.find((p) => p.id === id);
+  if (!patch || !(lps > 0) || !Number.isFinite(lps)) return;
+  patch.flow_lps = round(lps);
+}
+
+/** A configuration's flow regime: true buoyant (occupants' heat), false isothermal, null as the run says. */
+export function setThermal(scene, name, thermal) {
+  const config = scene.configurations.find((c) => c.name === name);
+  if (config) config.thermal = thermal;
+}
+
 export function acceptItem(scene, key) {
   const item = findItem(scene, key);
   if (!item || key.kind !== "object") return;

@@ -79,3 +79,23 @@ test("undo and redo restore whole scenes; an edit that changes nothing is not re
   state.markSaved(2);
   assert.ok(!state.dirty && state.revision === 2);
 });
+
+test("a vent's flow is its flow_lps, else velocity x area; setting it keeps it positive", () => {
+  const scene = tieredScene();
+  scene.patches.push({ id: "s1", kind: "supply", centre: [1, 1], size: [0.6, 0.5], velocity: [0, 0, -0.5], flow_lps: null });
+  assert.equal(M.patchFlowLps(scene.patches[0]), 150);
+  M.setPatchFlow(scene, "s1", 120);
+  assert.equal(scene.patches[0].flow_lps, 120);
+  assert.equal(M.patchFlowLps(scene.patches[0]), 120);
+  M.setPatchFlow(scene, "s1", -5);
+  M.setPatchFlow(scene, "s1", Number.NaN);
+  assert.equal(scene.patches[0].flow_lps, 120);
+});
+
+test("a configuration's thermal flag is set and cleared", () => {
+  const scene = tieredScene();
+  M.setThermal(scene, "chairs", true);
+  assert.equal(scene.configurations[0].thermal, true);
+  M.setThermal(scene, "chairs", null);
+  assert.equal(scene.configurations[0].thermal, null);
+});
