@@ -14,7 +14,7 @@ from roomflow.mesh.build import PRESETS, build_case
 from roomflow.testing.scenes import tiny_room_scene
 from roomflow.core.foam import relaxation_keys_matching
 from roomflow.core.progress import Progress
-from roomflow.solve.solve_case import SolveParams, solve_case
+from roomflow.solve.solve_case import SolveParams, load_timings, solve_case
 
 pytestmark = pytest.mark.slow
 SETTINGS = PRESETS["coarse"].model_copy(update={"base_cell_m": 0.125})
@@ -56,7 +56,7 @@ def test_results_folder_layout(solved):
     results = root / "results"
     names = {p.name for p in results.iterdir()}
     assert {"case_info.json", "probes.csv", "volume_average.csv", "outlet_flux.csv", "slice_horizontal.csv",
-            "slice_vertical.csv", "residuals.csv", "logs"} <= names
+            "slice_vertical.csv", "residuals.csv", "fields"} <= names and "logs" not in names
     assert _csv(results / "probes.csv")[0] == ["time_s", "m1"]
     assert _csv(results / "volume_average.csv")[0] == ["time_s", "C_mean"]
     assert _csv(results / "outlet_flux.csv")[0] == ["time_s", "exhaust_1", "total"]
@@ -65,11 +65,13 @@ def test_results_folder_layout(solved):
     assert stored["convergence"]["iterations"] == 40 and not stored["convergence"]["converged"]
     assert stored["convergence"]["reason"].startswith("iteration cap 40 reached")
     for key in ("configuration", "volume_m3", "supply_flow_m3s", "cells", "monitors", "turbulence_model",
-                "simple_iterations", "final_residuals", "scalar_dt_s", "scalar_end_time_s", "wall_seconds", "ranks",
+                "simple_iterations", "final_residuals", "scalar_dt_s", "scalar_end_time_s", "ranks",
                 "exhaust_patches", "supply_patches"):
         assert key in stored
-    assert {"simple", "scalar", "case_write", "log_parse"} <= set(stored["wall_seconds"])
-    assert any(p.name.startswith("log.simpleFoam") for p in (results / "logs").iterdir())
+    assert "wall_seconds" not in stored  # timings and logs are kept apart (see test_solve_deterministic)
+    timings = load_timings(root / "work/timings.json")
+    assert {"simple", "scalar", "case_write", "log_parse"} <= set(timings.wall_seconds) and timings.ranks == 1
+    assert any(p.name.startswith("log.simpleFoam") for p in (root / "work/logs").iterdir())
 
 
 def test_decay_starts_at_one_and_falls(solved):

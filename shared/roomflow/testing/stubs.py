@@ -83,8 +83,10 @@ def stub_mesh(ctx: StageContext, params) -> dict[str, Path]:
 @stage("solve", version=f"{_real_solve.version}+stub", params=_real_solve.params_model, inputs=_real_solve.inputs,
        outputs=_real_solve.outputs, resources="mpi")
 def stub_solve(ctx: StageContext, params) -> dict[str, Path]:
-    """Stand-in solve: a well-mixed decay in the real results format (metrics reads it)."""
+    """Stand-in solve: a well-mixed decay in the real results format (metrics reads it), and the
+    real stage's ``logs`` folder and ``timings`` JSON (no step reads them)."""
     from roomflow.metrics.synthetic_results import write_results_folder
+    from roomflow.solve.solve_case import SolveTimings
 
     info = CaseInfo.model_validate(json.loads((ctx.inputs["case"] / CASE_INFO_NAME).read_text()))
     supply = sum(abs(p.velocity[2]) * p.area_m2 for p in info.patches if p.kind == "supply") or 0.05
@@ -94,7 +96,15 @@ def stub_solve(ctx: StageContext, params) -> dict[str, Path]:
                          supply_flow_m3s=supply, monitor_time_constants_s={"m1": 1.1 * tau},
                          dt_s=max(1.0, tau / 50), end_time_s=3 * tau, flux_from_zero=True)
     _pause_and_log(ctx, "solve", params)
-    return {"results": results}
+    logs = ctx.output_path("logs")
+    logs.mkdir(exist_ok=True)
+    (logs / "log.stub").write_text(f"stand-in solve of {info.configuration}\n")
+    timings = ctx.output_path("timings.json")
+    timings.write_text(SolveTimings(ranks=params.ranks, wall_seconds={"simple": 0.0, "scalar": 0.0},
+                                    seconds_per_simple_iteration=None, seconds_per_scalar_step=None,
+                                    cpu_seconds_per_simple_iteration=None,
+                                    cpu_seconds_per_scalar_step=None).model_dump_json(indent=1))
+    return {"results": results, "logs": logs, "timings": timings}
 
 
 class SleepParams(StageParams):

@@ -89,7 +89,7 @@ def read_table(path: Path, required: list[str], what: str, min_rows: int = 2) ->
                          f"for {len(header)} columns", hint="the scalar run needs at least two samples")
     if not np.all(np.isfinite(values)):
         raise InputError(f"{what}: {path.name} contains NaN or infinite values",
-                         hint="the solve diverged: check its logs/ folder")
+                         hint="the solve diverged: check the solve step's logs output")
     if "time_s" in header and np.any(np.diff(values[:, header.index("time_s")]) <= 0):
         raise InputError(f"{what}: {path.name} times are not increasing", hint="re-run the solve stage")
     return Table(header, values)

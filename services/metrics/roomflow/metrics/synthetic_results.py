@@ -30,7 +30,7 @@ def write_results_folder(folder: Path, *, configuration: str = "empty", volume_m
     info = {"configuration": configuration, "volume_m3": volume_m3, "supply_flow_m3s": supply_flow_m3s,
             "cells": 1234, "monitors": {m: [1.0 + i, 1.0, 1.1] for i, m in enumerate(monitors)},
             "turbulence_model": "kEpsilon", "simple_iterations": 1000, "final_residuals": {"p": 1e-4},
-            "scalar_dt_s": dt_s, "scalar_end_time_s": end_time_s, "wall_seconds": {"simple": 1.0},
+            "scalar_dt_s": dt_s, "scalar_end_time_s": end_time_s,
             "ranks": 1, "exhaust_patches": ["exhaust_a", "exhaust_b"], "supply_patches": ["supply_a"]}
     (folder / "case_info.json").write_text(json.dumps(info, indent=1))
     probes = np.column_stack([times] + [np.exp(-times / tau) for tau in monitors.values()])
@@ -51,5 +51,4 @@ def write_results_folder(folder: Path, *, configuration: str = "empty", volume_m
         for name, table in (("horizontal", horizontal), ("vertical", vertical)):
             np.savetxt(folder / f"slice_{name}.csv", table, delimiter=",", header="x,y,z,Ux,Uy,Uz", comments="")
     (folder / "residuals.csv").write_text("iteration,p,Ux\n1,1,1\n2,0.1,0.1\n")
-    (folder / "logs").mkdir(exist_ok=True)
     return folder

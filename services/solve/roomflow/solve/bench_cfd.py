@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from roomflow.core.local_run import LocalRun, run_stage_locally
-from roomflow.solve.solve_case import SolveParams, solve_case
+from roomflow.solve.solve_case import SolveParams, load_timings, solve_case
 from roomflow.testing.scenes import tiny_room_scene
 
 
@@ -43,17 +43,19 @@ def bench_cfd(base_cell_m: float = 0.1, iterations: int = 200, scalar_steps: int
         for count in ranks:
             params = SolveParams(iterations=iterations, scalar_dt_s=1.0, scalar_end_time_s=float(scalar_steps),
                                  ranks=count)
-            info = solve_case(case, params, root / f"work{count}", root / f"results{count}")
-            walls = info["wall_seconds"]
+            info = solve_case(case, params, root / f"work{count}", root / f"results{count}",
+                              timings_path=root / f"timings{count}.json")
+            timing = load_timings(root / f"timings{count}.json")
+            walls = timing.wall_seconds
             ours = walls["case_write"] + walls["log_parse"] + walls["results"]
             solver = walls["simple"] + walls["scalar"]
             runs.append({
                 "ranks": count, "cells": info["cells"], "mesh_seconds": round(mesh_seconds, 2),
-                "simple_iterations": iterations, "seconds_per_simple_iteration": info["seconds_per_simple_iteration"],
-                "us_per_cell_per_iteration": 1e6 * info["seconds_per_simple_iteration"] / info["cells"],
-                "cpu_us_per_cell_per_iteration": 1e6 * info["cpu_seconds_per_simple_iteration"] / info["cells"],
-                "scalar_steps": scalar_steps, "seconds_per_scalar_step": info["seconds_per_scalar_step"],
-                "cpu_seconds_per_scalar_step": info["cpu_seconds_per_scalar_step"],
+                "simple_iterations": iterations, "seconds_per_simple_iteration": timing.seconds_per_simple_iteration,
+                "us_per_cell_per_iteration": 1e6 * timing.seconds_per_simple_iteration / info["cells"],
+                "cpu_us_per_cell_per_iteration": 1e6 * timing.cpu_seconds_per_simple_iteration / info["cells"],
+                "scalar_steps": scalar_steps, "seconds_per_scalar_step": timing.seconds_per_scalar_step,
+                "cpu_seconds_per_scalar_step": timing.cpu_seconds_per_scalar_step,
                 "simple_wall_s": walls["simple"], "scalar_wall_s": walls["scalar"],
                 "overhead_s": round(ours, 4), "overhead_share_of_solver": ours / solver,
                 "overhead_parts_s": {k: walls[k] for k in ("case_write", "log_parse", "results")},
@@ -79,12 +81,14 @@ def scalar_share(base_cell_m: float = 0.125, iterations: int = 300) -> list[dict
         rows = []
         for label, cap in (("fixed V/Q/200 (baseline)", None), ("adaptive", SolveParams().scalar_max_dt_time_constants)):
             params = SolveParams(iterations=iterations, scalar_max_dt_time_constants=cap)
-            info = solve_case(case, params, root / f"work_{cap}", root / f"results_{cap}")
-            walls = info["wall_seconds"]
+            info = solve_case(case, params, root / f"work_{cap}", root / f"results_{cap}",
+                              timings_path=root / f"timings_{cap}.json")
+            timing = load_timings(root / f"timings_{cap}.json")
+            walls = timing.wall_seconds
             rows.append({"variant": label, "cells": info["cells"], "iterations": info["simple_iterations"],
                          "scalar_steps": info["scalar_step_count"], "simple_s": walls["simple"],
                          "scalar_s": walls["scalar"], "scalar_share": walls["scalar"] / (walls["simple"] + walls["scalar"]),
-                         "us_per_cell_iteration": 1e6 * info["seconds_per_simple_iteration"] / info["cells"]})
+                         "us_per_cell_iteration": 1e6 * timing.seconds_per_simple_iteration / info["cells"]})
         cells = meshed.figures["cells"]
         print(f"mesh: {cells} cells in {mesh_seconds:.1f} s = {cells / mesh_seconds:.0f} cells/s")
         for row in rows:

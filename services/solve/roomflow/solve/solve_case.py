@@ -3,7 +3,9 @@
 
 Results layout (the metrics stage reads it; see :func:`solve_case`): ``case_info.json``,
 ``probes.csv``, ``volume_average.csv``, ``outlet_flux.csv``, ``slice_horizontal.csv``,
-``slice_vertical.csv``, ``residuals.csv`` and ``logs/``.
+``slice_vertical.csv``, ``residuals.csv`` and ``fields/``: only what the inputs determine, so two
+runs of one solve step give one results hash (and metrics one cache key). The OpenFOAM logs go to
+a separate ``logs`` folder and the wall/CPU times to ``timings.json`` (:class:`SolveTimings`).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import BaseModel, Field
 
 from roomflow.core.errors import InputError
 from roomflow.core.contracts.case import CaseInfo, load_case_info
@@ -68,6 +70,27 @@ class SolveParams(StageParams):
     slice_height_m: float = Field(default=1.1, description="z of the horizontal velocity slice, m")
     age_field: bool = Field(default=True, description="solve the steady local mean age of air (a scalar with a unit "
                                                       "volumetric source) on the frozen flow")
+
+
+class SolveTimings(BaseModel):
+    """How long a solve took (not part of ``results``: it differs between runs of one step)."""
+
+    ranks: int = Field(description="MPI ranks")
+    wall_seconds: dict[str, float] = Field(description="phase (case_write, simple, scalar, age, log_parse, "
+                                                       "results) -> wall seconds")
+    seconds_per_simple_iteration: float | None = Field(description="steady solver wall seconds per SIMPLE iteration")
+    seconds_per_scalar_step: float | None = Field(description="scalar solver wall seconds per time step")
+    cpu_seconds_per_simple_iteration: float | None = Field(description="solver CPU seconds per SIMPLE iteration")
+    cpu_seconds_per_scalar_step: float | None = Field(description="solver CPU seconds per scalar time step")
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
+
+
+def load_timings(path: Path) -> SolveTimings:
+    """The :class:`SolveTimings` a solve wrote to ``path``."""
+    return SolveTimings.model_validate_json(Path(path).read_text())
 
 
 def copy_writable(source: Path, destination: Path) -> None:
@@ -212,18 +235,20 @@ def _is_number(text: str) -> bool:
 
 
 def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir: Path,
-               progress: Progress | None = None) -> dict:
-    """Steady RANS + frozen-flow scalar on a copy of ``case_dir``; writes ``results_dir``; returns
-    case_info (the dict written to case_info.json).
+               progress: Progress | None = None, logs_dir: Path | None = None,
+               timings_path: Path | None = None) -> dict:
+    """Steady RANS + frozen-flow scalar on a copy of ``case_dir``; writes ``results_dir``, the
+    OpenFOAM logs to ``logs_dir`` and :class:`SolveTimings` to ``timings_path`` (defaults:
+    ``work_dir/logs``, ``work_dir/timings.json``); returns case_info (the dict written to case_info.json).
 
-    Raises FoamRunError (logs kept in results_dir/logs) if a solver fails or diverges."""
+    Raises FoamRunError (logs kept in logs_dir) if a solver fails or diverges."""
     info = load_case_info(case_dir)
     groups = patch_groups(info, params.supply_bc)
     if not groups.inlets or not groups.outlets:
         raise InputError(f"case {case_dir} needs inlet and outlet patches", hint="re-mesh with supply and exhaust patches")
     results_dir.mkdir(parents=True, exist_ok=True)
-    logs = results_dir / "logs"
-    logs.mkdir(exist_ok=True)
+    logs = Path(logs_dir) if logs_dir is not None else work_dir / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
     steady = work_dir / "steady"
     if steady.exists():
         shutil.rmtree(steady)
@@ -303,15 +328,19 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
         "final_residuals": simple_log.final_residuals, "scalar_dt_s": None if adaptive else dt, "scalar_end_time_s": end_time,
         "scalar_first_dt_s": dt, "scalar_max_dt_s": max_dt if adaptive else dt,
         "scalar_steps": "adaptive" if adaptive else "fixed", "scalar_time_scheme": "backward" if adaptive else "Euler", "scalar_step_count": len(scalar_log.times),
-        "wall_seconds": {k: round(v, 4) for k, v in walls.items()}, "ranks": params.ranks,
+        "ranks": params.ranks,
         "exhaust_patches": list(outlet_flow), "supply_patches": [p.id for p in info.patches if p.group == "inlet"],
         "exhaust_flow_m3s": outlet_flow, "nominal_time_constant_s": tau,
-        "seconds_per_simple_iteration": simple_log.seconds_per_step,
-        "seconds_per_scalar_step": scalar_log.seconds_per_step,
-        "cpu_seconds_per_simple_iteration": simple_log.cpu_seconds_per_step,
-        "cpu_seconds_per_scalar_step": scalar_log.cpu_seconds_per_step,
     }
     (results_dir / "case_info.json").write_text(json.dumps(case_info, indent=1))
+    timings = SolveTimings(ranks=params.ranks, wall_seconds={k: round(v, 4) for k, v in walls.items()},
+                           seconds_per_simple_iteration=_finite(simple_log.seconds_per_step),
+                           seconds_per_scalar_step=_finite(scalar_log.seconds_per_step),
+                           cpu_seconds_per_simple_iteration=_finite(simple_log.cpu_seconds_per_step),
+                           cpu_seconds_per_scalar_step=_finite(scalar_log.cpu_seconds_per_step))
+    timings_path = Path(timings_path) if timings_path is not None else work_dir / "timings.json"
+    timings_path.parent.mkdir(parents=True, exist_ok=True)
+    timings_path.write_text(timings.model_dump_json(indent=1))
     if progress is not None:
         progress.report(1.0, f"t50 inputs written ({len(monitors)} monitors)")
     return case_info
