@@ -66,7 +66,8 @@ fleet-demo: setup
 	$(PY) -m roomflow.fleet.demo --out $(FLEET_DEMO_OUT)
 
 # Registry-free images (debootstrap minbase bookworm base + docker import; pip through the host's CA):
-# runtime, orchestrator, stub, nats, s3. Needs dockerd running as root; layers are cached.
+# runtime, orchestrator, stub, nats, s3 (docker/docker-compose.yml --profile stubbed). Needs dockerd
+# running as root; layers are cached.
 images:
 	docker/build-light-images.sh
 

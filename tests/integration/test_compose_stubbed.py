@@ -1,9 +1,10 @@
 """The registry-free images for real: compose profile `stubbed` up, a fleet submitted from the host, a worker killed.
 
 Builds (cached) the small images with docker/build-light-images.sh, starts
-docker/compose.local.yml --profile stubbed with NATS and S3 published on 127.0.0.1 ports this
-test picks, submits a four-room fleet from the host, SIGKILLs a worker container mid-run (and
-starts it again if its restart policy did not), checks every room completes, and tears it all
+docker/docker-compose.yml --profile stubbed with NATS (user/password from an env file this test
+writes, the host client's from its environment) and S3 published on 127.0.0.1 ports this test
+picks, checks NATS refuses a client without credentials, submits a four-room fleet from the host,
+SIGKILLs a worker container mid-run (and starts it again if its restart policy did not), checks every room completes, and tears it all
 down. Skipped, with the reason, where dockerd does not answer or docker-compose is missing.
 """
 
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import os
+import secrets
 import shutil
 import subprocess
 import time
@@ -22,6 +24,7 @@ import pytest
 import fleetkit
 import servers
 from roomflow.core.bus.state import RUNS_BUCKET, StateBus
+from roomflow.core.errors import RoomflowError
 from roomflow.fleet.samples import write_campus, write_sample_scenes
 from roomflow.orchestrator.state import RunState
 
@@ -58,7 +61,17 @@ async def statuses(url: str, run_ids: list[str]) -> dict[str, RunState]:
         await bus.close()
 
 
-def test_stubbed_compose_stack_finishes_a_fleet_despite_a_killed_worker(tmp_path) -> None:
+async def refused_without_credentials(url: str) -> str:
+    """The error of a client that brings no NATS credentials ('' when the server let it in)."""
+    try:
+        bus = await StateBus.open(url, wait_s=10)
+    except RoomflowError as error:
+        return str(error)
+    await bus.close()
+    return ""
+
+
+def test_stubbed_compose_stack_finishes_a_fleet_despite_a_killed_worker(tmp_path, monkeypatch) -> None:
     reason = docker_ready()
     if reason:
         pytest.skip(reason)
@@ -68,15 +81,31 @@ def test_stubbed_compose_stack_finishes_a_fleet_despite_a_killed_worker(tmp_path
         pytest.skip(f"the images did not build here (no network to PyPI?): {build.stderr.strip()[-300:]}")
     print(build.stdout)
     project = f"rf{uuid.uuid4().hex[:8]}"
+    password = secrets.token_urlsafe(16)  # the stack's NATS credentials: an env file, never a command line
+    auth_file = tmp_path / "nats-auth.env"
+    auth_file.write_text(f"ROOMFLOW_NATS_USER=campus\nROOMFLOW_NATS_PASSWORD={password}\n")
     nats_port, s3_port = servers.free_port(), servers.free_port()
     env = {**os.environ, "NATS_PORT": str(nats_port), "S3_PORT": str(s3_port), "S3_ACCESS_KEY": servers.ACCESS_KEY,
-           "S3_SECRET_KEY": servers.SECRET_KEY, "DOCKER_HOST": os.environ.get("DOCKER_HOST", "unix:///var/run/docker.sock")}
-    compose = [COMPOSE, "-p", project, "-f", str(ROOT / "docker" / "compose.local.yml"), "--profile", "stubbed"]
+           "S3_SECRET_KEY": servers.SECRET_KEY, "DOCKER_HOST": os.environ.get("DOCKER_HOST", "unix:///var/run/docker.sock"),
+           "ROOMFLOW_NATS_ENV_FILE": str(auth_file)}
+    compose = [COMPOSE, "-p", project, "-f", str(ROOT / "docker" / "docker-compose.yml"), "--profile", "stubbed"]
     try:
         up = subprocess.run([*compose, "up", "-d"], capture_output=True, text=True, timeout=300, env=env)
         assert up.returncode == 0, up.stderr
         servers.wait_until(lambda: servers.port_open(nats_port) and servers.port_open(s3_port), 60, "compose ports")
         url, store = f"nats://127.0.0.1:{nats_port}", f"s3+http://127.0.0.1:{s3_port}/roomflow"
+        for name in ("ROOMFLOW_NATS_USER", "ROOMFLOW_NATS_PASSWORD", "ROOMFLOW_NATS_TOKEN"):
+            monkeypatch.delenv(name, raising=False)
+        deadline = time.monotonic() + 60
+        while True:  # 'cannot connect' while nats-server starts behind its published port
+            refused = asyncio.run(refused_without_credentials(url))
+            assert refused, "NATS let a client without credentials in"
+            if "refused the credentials" in refused or time.monotonic() > deadline:
+                break
+            time.sleep(2)
+        assert "refused the credentials" in refused, refused
+        monkeypatch.setenv("ROOMFLOW_NATS_USER", "campus")  # the host client's (and this test's) credentials
+        monkeypatch.setenv("ROOMFLOW_NATS_PASSWORD", password)
         scenes = write_sample_scenes(tmp_path / "scenes", 4)
         campus = write_campus(tmp_path / "campus.yaml", "compose", scenes)
         deadline = time.monotonic() + 60
