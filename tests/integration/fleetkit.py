@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import os
 import subprocess
+import urllib.request
 from pathlib import Path
+
+from prometheus_client.parser import text_string_to_metric_families
 
 import servers
 
@@ -65,6 +68,33 @@ def roomflow(*args: str, timeout_s: float = 300.0) -> subprocess.CompletedProces
     """The roomflow CLI as a subprocess (S3 credentials in its environment)."""
     return subprocess.run([str(servers.BIN / "roomflow"), *args], capture_output=True, text=True, timeout=timeout_s,
                           env={**os.environ, **servers.s3_env()})
+
+
+def counter_totals(process: servers.Process, names: tuple[str, ...]) -> dict[str, int] | None:
+    """Each named Prometheus counter summed over its labels, read from the process's /metrics on
+    127.0.0.1:<metrics_port>; None when it does not answer (counters live as long as the process)."""
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{process.extra['metrics_port']}/metrics", timeout=2) as reply:
+            text = reply.read().decode()
+    except OSError:
+        return None
+    totals = dict.fromkeys(names, 0)
+    for family in text_string_to_metric_families(text):
+        if family.name in totals:
+            totals[family.name] += int(sum(s.value for s in family.samples if s.name == f"{family.name}_total"))
+    return totals
+
+
+def harvest(process: servers.Process, names: tuple[str, ...], tally: dict[str, int]) -> bool:
+    """Add a process's counters to tally (call it right before killing or stopping the process);
+    False (and tally['unread'] + 1) when it did not answer."""
+    totals = counter_totals(process, names)
+    if totals is None:
+        tally["unread"] = tally.get("unread", 0) + 1
+        return False
+    for name, value in totals.items():
+        tally[name] = tally.get(name, 0) + value
+    return True
 
 
 def restart_nats(process: servers.Process, root: Path) -> servers.Process:

@@ -7,6 +7,10 @@ roomflow.testing.quick_metrics), heavy stages stubbed behind the same interface
 orchestrator once (restarted a second later), and every S3 request of the workers, the
 orchestrator and the client goes through a proxy that answers 503 or drops the connection on a
 share of requests. A poison job (a message no StageJob validates) goes to the dead-letter stream.
+The summary adds JetStream redeliveries (the workers' roomflow_jobs_redelivered) and job
+publications JetStream suppressed as duplicates (the orchestrator's
+roomflow_jobs_duplicate_suppressed), read from each process's /metrics right before it is killed
+or stopped.
 All on 127.0.0.1; every process ours, stopped by PID.
 """
 
@@ -34,6 +38,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 ROOMS = 8
 KILL_EVERY_S = 2.0
+REDELIVERED, SUPPRESSED = "roomflow_jobs_redelivered", "roomflow_jobs_duplicate_suppressed"
 
 
 async def snapshot(url: str, run_ids: list[str]) -> dict[str, RunState] | None:
@@ -79,6 +84,8 @@ def test_fault_campaign(tmp_path, own_nats, s3_server, s3_credentials) -> None:
     orchestrators: list[servers.Process] = []
     killed_pids: set[str] = set()
     counts = {"worker kills": 0, "worker restarts": 0, "nats restarts": 0, "orchestrator kills": 0}
+    worker_tally: dict[str, int] = {}  # Prometheus counters of every worker process, read before it dies
+    orchestrator_tally: dict[str, int] = {}
     try:
         options = {"ack_wait_s": 3.0, "heartbeat_s": 0.5, "max_deliver": 10}
         for name, stages, stub in (("stubs-1", "mesh,solve", True), ("stubs-2", "mesh,solve", True),
@@ -106,12 +113,14 @@ def test_fault_campaign(tmp_path, own_nats, s3_server, s3_credentials) -> None:
             if now >= next_kill:
                 name = rng.choice(sorted(pools))
                 killed_pids.add(str(pools[name].pid))
+                fleetkit.harvest(pools[name], (REDELIVERED,), worker_tally)
                 pools[name].kill()
                 counts["worker kills"] += 1
                 pools[name] = fleetkit.restart(pools[name], tmp_path)
                 counts["worker restarts"] += 1
                 next_kill = now + KILL_EVERY_S
             if not orchestrator_killed and now - started > 3:
+                fleetkit.harvest(orchestrators[-1], (SUPPRESSED,), orchestrator_tally)
                 orchestrators[-1].kill()
                 counts["orchestrator kills"] += 1
                 time.sleep(1.0)
@@ -165,12 +174,23 @@ def test_fault_campaign(tmp_path, own_nats, s3_server, s3_credentials) -> None:
         over = {key: (count, hits[key]) for key, count in starts.items() if count > 1 + hits[key]}
         assert not over  # no step executed more often than one plus the kills that hit it
         redeliveries = sum(attempts.values()) - ROOMS * 5
+        read = [fleetkit.harvest(pool, (REDELIVERED,), worker_tally) for pool in pools.values()]
+        read.append(fleetkit.harvest(orchestrators[-1], (SUPPRESSED,), orchestrator_tally))
+        assert all(read), "a live worker pool or the orchestrator did not serve /metrics"
+        jetstream = {"JetStream redeliveries": worker_tally.get(REDELIVERED, 0),
+                     "duplicate publications suppressed": orchestrator_tally.get(SUPPRESSED, 0),
+                     "processes whose counters were unread": worker_tally.get("unread", 0)
+                     + orchestrator_tally.get("unread", 0)}
         report = {**counts, "S3 requests": proxy.counts["requests"], "injected 503": proxy.counts["503"],
                   "injected drops": proxy.counts["dropped"], "stub executions": sum(starts.values()),
                   "cut short by kills": sum(cut_short.values()), "step retries (new attempts)": redeliveries,
                   "re-executions": sum(starts.values()) - len(starts),
-                  "artifacts verified": verified, "dead letters": len(letters), "seconds": round(elapsed, 1)}
-        print("\nfault campaign:", json.dumps(report))
+                  "artifacts verified": verified, "dead letters": len(letters), **jetstream,
+                  "seconds": round(elapsed, 1)}
+        printed = json.dumps(report)
+        print("\nfault campaign:", printed)
+        for key, value in jetstream.items():
+            assert isinstance(value, int) and value >= 0 and f'"{key}": {value}' in printed, (key, value)
         assert proxy.counts["503"] > 0 and proxy.counts["dropped"] > 0 and counts["worker kills"] >= 3
     finally:
         proxy.stop()
