@@ -69,16 +69,15 @@ def test_bus_run_matches_in_process(tmp_path, nats_server, s3_store_url, monkeyp
     assert not (bus / "store").exists()  # every artifact went to S3
     local_keys, bus_keys = cache_keys(local), cache_keys(bus)
     assert set(bus_keys) == set(local_keys)
-    # every step up to solve has byte-equal inputs (the meshed case keeps no logs or timings) and the
-    # same key; metrics reads solve's results, which carry its logs and wall times (case_info.json),
-    # so only its inputs' names and its params are compared; every key is the one this process computes
-    assert {step: key for step, key in bus_keys.items() if step != "metrics"} == \
-        {step: key for step, key in local_keys.items() if step != "metrics"}
+    # every step has byte-equal inputs (the meshed case and the solve results keep no logs or
+    # timings: those are separate outputs no step reads) and the same key, metrics included; every
+    # key is the one this process computes
+    assert bus_keys == local_keys
     local_steps, bus_steps = (_steps(out) for out in (local, bus))
     assert local_steps["solve-empty"]["job"]["inputs"]["case"]["sha256"] == \
         bus_steps["solve-empty"]["job"]["inputs"]["case"]["sha256"]
-    assert set(local_steps["metrics"]["job"]["inputs"]) == set(bus_steps["metrics"]["job"]["inputs"])
-    assert local_steps["metrics"]["job"]["params"] == bus_steps["metrics"]["job"]["params"]
+    assert {name: ref["sha256"] for name, ref in local_steps["metrics"]["job"]["inputs"].items()} == \
+        {name: ref["sha256"] for name, ref in bus_steps["metrics"]["job"]["inputs"].items()}
     for record in json.loads((bus / "manifest.json").read_text())["steps"]:
         job = StageJob.model_validate(record["job"])
         spec, params = validate_job(job)
