@@ -27,6 +27,7 @@ from pathlib import Path
 
 import yaml
 
+from roomflow.core.processes import stop_process
 from roomflow.fleet.samples import sample_spec, write_campus
 
 BIN = Path(sys.executable).parent
@@ -80,13 +81,7 @@ class Processes:
     def stop_all(self) -> None:
         """Last started first (orchestrator, workers, then S3 and NATS, which the others drain into)."""
         for name, (process, _) in reversed(list(self.started.items())):
-            if process.poll() is None:
-                os.kill(process.pid, signal.SIGTERM)
-            try:
-                process.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                os.kill(process.pid, signal.SIGKILL)
-                process.wait()
+            stop_process(process)
 
 
 def render_rooms(folder: Path, count: int) -> list[Path]:

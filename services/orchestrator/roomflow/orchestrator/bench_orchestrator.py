@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import os
-import signal
 import socket
 import subprocess
 import sys
@@ -26,6 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from roomflow.core.processes import stop_process
 from roomflow.core.runner import PipelineSpec, Step
 from roomflow.orchestrator.state import Submission
 
@@ -50,16 +49,6 @@ def _wait_for(log: Path, text: str, count: int = 1, timeout_s: float = 60.0) -> 
             return
         time.sleep(0.05)
     raise TimeoutError(f"{text!r} x{count} not in {log} within {timeout_s} s")
-
-
-def _stop(process: subprocess.Popen) -> None:
-    if process.poll() is None:
-        os.kill(process.pid, signal.SIGTERM)
-        try:
-            process.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.kill(process.pid, signal.SIGKILL)
-            process.wait()
 
 
 async def _run_all(nats_url: str, submissions: list[Submission], timeout_s: float = 300.0):
@@ -128,7 +117,7 @@ def measure(quick: bool = False) -> dict:
             table = []
             for count in (1, 2, 4):
                 if count > 1:
-                    _stop(workers)
+                    stop_process(workers)
                     workers = pool(count)
                 token = f"tp-{count}-{time.time_ns()}"
                 batch = [Submission(spec=PipelineSpec(steps=[Step(id="s", stage="stubsleep",
@@ -137,10 +126,10 @@ def measure(quick: bool = False) -> dict:
                 done = asyncio.run(_run_all(url, batch))
                 span = max(run.finished_at for run in done) - min(run.submitted_at for run in done)
                 table.append((count, runs / span, span))
-            _stop(workers)
+            stop_process(workers)
         finally:
             for process in reversed(processes):
-                _stop(process)
+                stop_process(process)
     return {"chain_steps": chain_steps, "step_s": step_s, "wall_s": wall, "stage_s": stage_s,
             "overhead_ms": overhead_ms, "to_worker_ms": to_worker[len(to_worker) // 2],
             "to_next_ms": to_next[len(to_next) // 2], "runs": runs, "job_s": job_s, "table": table}

@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from roomflow.core.bus.state import RUNS_BUCKET, StateBus
-from roomflow.core.contracts.artifact import ArtifactRef, MediaType
+from roomflow.core.contracts.artifact import MediaType
 from roomflow.core.errors import InputError, NotFoundError
 from roomflow.core.store.base import ArtifactStore
 from roomflow.orchestrator.state import RunState, Submission, manifest_of
@@ -30,14 +30,9 @@ def is_scene_file(path: Path) -> bool:
 def capture_submission(capture: Path, store: ArtifactStore, config: RunConfig, labels: dict[str, str] | None = None,
                        staging: Path | None = None) -> Submission:
     """Upload a capture (tree) and describe the whole pipeline on it."""
-    from roomflow.workflow.run import stage_capture
+    from roomflow.workflow.run import store_capture
 
-    folder = stage_capture(Path(capture), staging or Path(capture).parent / ".capture-staging")
-    capture_ref = store.put_tree(folder, name="capture")
-    given: dict[str, ArtifactRef] = {"capture": capture_ref}
-    members = store.tree_members(capture_ref)
-    if "truth/scene.json" in members:
-        given["truth"] = members["truth/scene.json"]
+    given = store_capture(Path(capture), store, staging or Path(capture).parent / ".capture-staging")
     spec = build_pipeline(config, has_truth="truth" in given)
     return Submission(spec=spec, given=given, labels={"capture": str(capture), **(labels or {})},
                       report_config=config.model_dump(mode="json"))

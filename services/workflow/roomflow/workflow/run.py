@@ -78,6 +78,17 @@ def stage_capture(capture: Path, staging: Path) -> Path:
     return staging
 
 
+def store_capture(capture: Path, store: ArtifactStore, staging: Path) -> dict[str, ArtifactRef]:
+    """Put a capture (folder or video) into ``store``: the run's given inputs, ``capture`` and, for a
+    synthetic capture, ``truth`` (its truth/scene.json)."""
+    capture_ref = store.put_tree(stage_capture(capture, staging), name="capture")
+    given: dict[str, ArtifactRef] = {"capture": capture_ref}
+    members = store.tree_members(capture_ref)
+    if "truth/scene.json" in members:
+        given["truth"] = members["truth/scene.json"]
+    return given
+
+
 def _print_step(step: Step, result) -> None:
     status = "cached" if result.cached else (f"{result.wall_seconds:7.1f} s" if result.ok else "FAILED")
     print(f"  {step.id:<24} {status}", flush=True)
@@ -95,12 +106,7 @@ def run_capture(capture: Path, out: Path, config: RunConfig, executor=None,
     check_capture(capture)  # a bad capture path is one line, before OUT or its store is created
     out.mkdir(parents=True, exist_ok=True)
     store = store if store is not None else FolderStore(out / "store")
-    folder = stage_capture(capture, out / ".capture-staging")
-    capture_ref = store.put_tree(folder, name="capture")
-    given: dict[str, ArtifactRef] = {"capture": capture_ref}
-    members = store.tree_members(capture_ref)
-    if "truth/scene.json" in members:
-        given["truth"] = members["truth/scene.json"]
+    given = store_capture(capture, store, out / ".capture-staging")
     spec = build_pipeline(config, has_truth="truth" in given)
     print(f"roomflow run: {len(spec.steps)} stages on {capture} -> {out}", flush=True)
     executor = executor or LocalExecutor(store, work_root=out / ".work", show_bar=sys.stderr.isatty())
