@@ -26,7 +26,7 @@ import servers
 from roomflow.core.bus.state import RUNS_BUCKET, StateBus
 from roomflow.core.errors import RoomflowError
 from roomflow.fleet.samples import write_campus, write_sample_scenes
-from roomflow.orchestrator.state import RunState
+from roomflow.core.runs.state import RunState
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

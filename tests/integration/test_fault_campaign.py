@@ -32,7 +32,7 @@ from faultproxy import FaultProxy
 from roomflow.core.bus.state import RUNS_BUCKET, StateBus
 from roomflow.core.store.s3 import S3Store
 from roomflow.fleet.samples import write_campus, write_sample_scenes
-from roomflow.orchestrator.state import RunState
+from roomflow.core.runs.state import RunState
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

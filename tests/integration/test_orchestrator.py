@@ -20,8 +20,8 @@ from roomflow.core.contracts.artifact import ArtifactRef
 from roomflow.core.runner import PipelineSpec
 from roomflow.fleet.samples import write_campus, write_sample_scenes
 from roomflow.orchestrator.engine import Orchestrator, OrchestratorConfig
-from roomflow.orchestrator.state import Submission, new_run
-from roomflow.workflow.steps import cfd_steps
+from roomflow.core.runs.state import Submission, new_run
+from roomflow.core.runs.plan import cfd_steps
 
 pytestmark = pytest.mark.integration
 

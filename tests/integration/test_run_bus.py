@@ -19,7 +19,7 @@ import yaml
 import servers
 from roomflow.core.contracts.job import StageJob
 from roomflow.core.execute import cache_key, validate_job
-from roomflow.workflow.config import RunConfig
+from roomflow.core.runs.config import RunConfig
 from roomflow.workflow.demo import render_capture
 from roomflow.workflow.run import run_capture
 

@@ -34,9 +34,9 @@ INJECTIONS = {
         "roomflow.fleet.ashrae -> roomflow.synth.spec"),
     "Stages never import an application": (
         "services/mesh/roomflow/mesh/stage.py", "import roomflow.workflow.run", "roomflow.mesh.stage -> roomflow.workflow.run"),
-    "Applications layered": (
-        "services/workflow/roomflow/workflow/pictures.py", "import roomflow.orchestrator.client",
-        "roomflow.workflow.pictures -> roomflow.orchestrator.client"),
+    "Applications independent": (
+        "services/fleet/roomflow/fleet/report.py", "import roomflow.orchestrator.engine",
+        "roomflow.fleet.report -> roomflow.orchestrator.engine"),
     "Only the bus adapter talks NATS": (
         "services/lift/roomflow/lift/stage.py", "import nats", "roomflow.lift.stage -> nats"),
 }

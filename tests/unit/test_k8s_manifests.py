@@ -189,6 +189,6 @@ def test_campus_keda_scales_each_stage_consumer_and_solve_is_a_scaled_job():
     assert args[args.index("--max-jobs") + 1] == "1" and solve["restartPolicy"] == "Never"
     run = yaml.safe_load(by_name(docs, "ConfigMap")["roomflow-run-config"]["data"]["run.yaml"])
     assert run["params"]["solve"]["ranks"] == int(container["resources"]["requests"]["cpu"])  # a rank per core
-    from roomflow.workflow.config import RunConfig
+    from roomflow.core.runs.config import RunConfig
 
     RunConfig.model_validate(run)

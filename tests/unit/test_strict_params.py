@@ -78,7 +78,7 @@ def _config(tmp_path: Path, text: str) -> Path:
 
 
 def test_run_config_params_are_checked_per_stage_at_load(tmp_path: Path):
-    from roomflow.workflow.config import load_run_config
+    from roomflow.core.runs.config import load_run_config
 
     with pytest.raises(InputError) as caught:
         load_run_config(_config(tmp_path, "params:\n  lift: {requird: [chair]}\n"))
@@ -100,7 +100,7 @@ def test_run_command_rejects_a_misspelt_backend_before_any_work(tmp_path: Path):
 
 def test_run_config_has_no_backend_defaults_of_its_own():
     from roomflow.core.stages import get_stage
-    from roomflow.workflow.config import RunConfig
+    from roomflow.core.runs.config import RunConfig
 
     config = RunConfig()
     assert config.backends == {}

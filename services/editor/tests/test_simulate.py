@@ -36,7 +36,7 @@ def tiny_scene() -> Scene:
 def run_dir(tmp_path_factory) -> Path:
     """A run folder as `roomflow run` leaves it: scene.json, store/, manifest.json with the 'chairs' CFD done
     by the workflow's own step builder (the steps `roomflow run` and `roomflow whatif` run)."""
-    from roomflow.workflow.steps import cfd_steps
+    from roomflow.core.runs.plan import cfd_steps
 
     tmp_path = tmp_path_factory.mktemp("run")
     scene_path = dump_model(tiny_scene(), tmp_path / "fit-scene.json")

@@ -10,7 +10,7 @@ import pytest
 from roomflow.core.contracts.scene import Scene
 from roomflow.evaluate.scoring import evaluate_scenes
 from roomflow.fit.measure_upstream import ACCURACY_CHAIN
-from roomflow.workflow.config import load_run_config
+from roomflow.core.runs.config import load_run_config
 from roomflow.workflow.run import run_capture
 from roomflow.synth.generate import SynthParams, synthesize
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from roomflow.core.contracts.artifact import ArtifactRef
 from roomflow.core.contracts.job import StageResult
 from roomflow.core.runner import PipelineSpec
-from roomflow.orchestrator.state import Submission, apply_result, manifest_of, mark_ready, new_run
-from roomflow.workflow.steps import cfd_steps
+from roomflow.core.runs.state import Submission, apply_result, manifest_of, mark_ready, new_run
+from roomflow.core.runs.plan import cfd_steps
 
 
 def ref(char: str) -> ArtifactRef:

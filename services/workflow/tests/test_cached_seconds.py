@@ -6,7 +6,7 @@ from pathlib import Path
 
 from roomflow.core.runner import PipelineSpec, Step, run_pipeline
 from roomflow.core.store.folder import FolderStore
-from roomflow.workflow.html import render_html
+from roomflow.core.runs.report import render_html
 
 
 def _spec() -> PipelineSpec:

@@ -3,8 +3,8 @@ buoyant and its mesh castellated; run config mesh_convergence brings a validate-
 
 from __future__ import annotations
 
-from roomflow.workflow.config import RunConfig, validate_run_config
-from roomflow.workflow.steps import build_pipeline, cfd_steps, with_thermal
+from roomflow.core.runs.config import RunConfig, validate_run_config
+from roomflow.core.runs.plan import build_pipeline, cfd_steps, with_thermal
 
 
 def _params(spec, stage: str) -> list[dict]:

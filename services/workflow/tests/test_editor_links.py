@@ -6,7 +6,7 @@ import pytest
 
 
 def test_report_links_the_editor_command() -> None:
-    html = pytest.importorskip("roomflow.workflow.html")
+    html = pytest.importorskip("roomflow.core.runs.report")
     document = {"summary": {"stages": [], "capture": "cap", "run_id": "r1", "total_seconds": 1.0, "out": "demo-out",
                             "error": None}, "backends": {}, "evaluation": None, "metrics": None}
     page = html.render_html(document, {"pictures": []})

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from roomflow.workflow.config import RunConfig
+from roomflow.core.runs.config import RunConfig
 from roomflow.workflow.demo import render_capture
 from roomflow.workflow.run import run_capture
 

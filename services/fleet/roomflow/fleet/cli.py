@@ -51,7 +51,7 @@ def _fleet_name(text: str) -> str:
 def cmd_submit(args: argparse.Namespace) -> int:
     from roomflow.core.store import open_store
     from roomflow.fleet.fleet import room_submissions, submit_fleet
-    from roomflow.orchestrator.client import wait_done, with_bus
+    from roomflow.core.runs.client import wait_done, with_bus
 
     campus, pairs = room_submissions(Path(args.campus), open_store(args.store))
     outcomes = with_bus(args.nats, lambda bus: submit_fleet(bus, campus, pairs))
@@ -69,7 +69,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
 
 def cmd_status(args: argparse.Namespace) -> int:
     from roomflow.fleet.fleet import read_fleet, status_lines
-    from roomflow.orchestrator.client import with_bus
+    from roomflow.core.runs.client import with_bus
 
     state, runs = with_bus(args.nats, lambda bus: read_fleet(bus, _fleet_name(args.fleet)))
     print("\n".join(status_lines(state, runs)))
@@ -80,7 +80,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from roomflow.core.store import open_store
     from roomflow.fleet.fleet import read_fleet
     from roomflow.fleet.report import write_campus_report
-    from roomflow.orchestrator.client import with_bus
+    from roomflow.core.runs.client import with_bus
 
     state, runs = with_bus(args.nats, lambda bus: read_fleet(bus, _fleet_name(args.fleet)))
     out = Path(args.out)

@@ -172,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
 def _kill_solve_worker_mid_run(processes: Processes, nats_url: str, timeout_s: float = 1800.0) -> None:
     """Wait until some solve job is queued, SIGKILL the solve worker and restart it (as a supervisor would)."""
     from roomflow.core.bus.state import RUNS_BUCKET, StateBus
-    from roomflow.orchestrator.state import RunState
+    from roomflow.core.runs.state import RunState
 
     async def solving() -> bool:
         bus = await StateBus.open(nats_url)

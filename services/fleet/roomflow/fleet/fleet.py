@@ -13,9 +13,9 @@ from roomflow.core.bus.state import FLEETS_BUCKET, Conflict, StateBus
 from roomflow.core.errors import NotFoundError
 from roomflow.core.store.base import ArtifactStore
 from roomflow.fleet.campus import Campus, FleetRoom, FleetState, fleet_key, load_campus, resolve
-from roomflow.orchestrator.client import build_submission, read_run, submit_async
-from roomflow.orchestrator.state import RunState, Submission
-from roomflow.workflow.config import RunConfig, load_run_config
+from roomflow.core.runs.client import build_submission, read_run, submit_async
+from roomflow.core.runs.state import RunState, Submission
+from roomflow.core.runs.config import RunConfig, load_run_config
 
 
 @dataclass

@@ -21,8 +21,8 @@ from roomflow.core.contracts.scene import Scene
 from roomflow.core.store.base import ArtifactStore
 from roomflow.fleet.ashrae import ASSUMPTIONS, assess
 from roomflow.fleet.campus import FleetState
-from roomflow.orchestrator.client import metrics_of, write_result
-from roomflow.orchestrator.state import RunState
+from roomflow.core.runs.client import metrics_of, write_result
+from roomflow.core.runs.state import RunState
 
 log = logging.getLogger("roomflow.fleet")
 

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from roomflow.core.processes import stop_process
 from roomflow.core.runner import PipelineSpec, Step
-from roomflow.orchestrator.state import Submission
+from roomflow.core.runs.state import Submission
 
 BIN = Path(sys.executable).parent
 
@@ -53,7 +53,7 @@ def _wait_for(log: Path, text: str, count: int = 1, timeout_s: float = 60.0) -> 
 
 async def _run_all(nats_url: str, submissions: list[Submission], timeout_s: float = 300.0):
     from roomflow.core.bus.state import RUNS_BUCKET, StateBus
-    from roomflow.orchestrator.client import read_run, submit_async
+    from roomflow.core.runs.client import read_run, submit_async
 
     bus = await StateBus.open(nats_url)
     try:

@@ -59,8 +59,8 @@ def cmd_orchestrator(args: argparse.Namespace) -> int:
 def cmd_submit(args: argparse.Namespace) -> int:
     from roomflow.core.errors import InputError
     from roomflow.core.store import open_store
-    from roomflow.orchestrator.client import build_submission, submit_async, with_bus
-    from roomflow.workflow.config import load_run_config
+    from roomflow.core.runs.client import build_submission, submit_async, with_bus
+    from roomflow.core.runs.config import load_run_config
 
     config = load_run_config(Path(args.config) if args.config else None, args.backend, args.until)
     if args.configurations:
@@ -80,7 +80,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
-    from roomflow.orchestrator.client import read_run, status_lines, with_bus
+    from roomflow.core.runs.client import read_run, status_lines, with_bus
 
     run = with_bus(args.nats, lambda bus: read_run(bus, args.run))
     print(run.model_dump_json(indent=1) if args.json else "\n".join(status_lines(run)))
@@ -89,7 +89,7 @@ def cmd_status(args: argparse.Namespace) -> int:
 
 def cmd_result(args: argparse.Namespace) -> int:
     from roomflow.core.store import open_store
-    from roomflow.orchestrator.client import read_run, with_bus, write_result
+    from roomflow.core.runs.client import read_run, with_bus, write_result
 
     run = with_bus(args.nats, lambda bus: read_run(bus, args.run))
     for path in write_result(run, open_store(args.store), Path(args.out)):

@@ -23,7 +23,7 @@ from roomflow.core.contracts.job import StageResult
 from roomflow.core.contracts.loading import describe_validation_error
 from roomflow.core.errors import RoomflowError
 from roomflow.orchestrator.metrics import OrchestratorMetrics
-from roomflow.orchestrator.state import (
+from roomflow.core.runs.state import (
     RunState, Submission, apply_result, job_of, manifest_of, mark_ready, new_run,
 )
 

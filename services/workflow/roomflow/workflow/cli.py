@@ -31,7 +31,7 @@ def register(commands) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from roomflow.workflow.config import load_run_config
+    from roomflow.core.runs.config import load_run_config
     from roomflow.workflow.run import print_summary, run_capture
 
     config = load_run_config(Path(args.config) if args.config else None, args.backend, args.until)

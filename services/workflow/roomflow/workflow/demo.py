@@ -13,7 +13,7 @@ import argparse
 import time
 from pathlib import Path
 
-from roomflow.workflow.config import NAMED_CONFIGS, RunConfig, load_run_config
+from roomflow.core.runs.config import NAMED_CONFIGS, RunConfig, load_run_config
 
 #: the synthetic capture of the demo: preset, 360 frames, equirect width (px)
 DEMO_CAPTURE = {"preset": "classroom-mixed", "frames": 24, "width": 1536, "seed": 0}

@@ -8,85 +8,21 @@ report.html, report.json, report_files/ (pictures), manifest.json.
 from __future__ import annotations
 
 import logging
-import shutil
 import sys
 import time
 from pathlib import Path
 
-from pydantic import BaseModel, Field
-
-from roomflow.core.contracts.artifact import ArtifactRef
-from roomflow.core.errors import InputError, RoomflowError
-from roomflow.core.contracts.capture import VIDEO_SUFFIXES
-from roomflow.workflow.config import RunConfig
-from roomflow.workflow.steps import build_pipeline
+from roomflow.core.errors import RoomflowError
 from roomflow.core.runner import LocalExecutor, RunManifest, StageFailed, Step, run_pipeline
+from roomflow.core.runs.capture import check_capture, store_capture
+from roomflow.core.runs.config import RunConfig
+from roomflow.core.runs.plan import build_pipeline
+from roomflow.core.runs.report import write_report
+from roomflow.core.runs.summary import RunSummary, summarise
 from roomflow.core.store.base import ArtifactStore
 from roomflow.core.store.folder import FolderStore
 
 log = logging.getLogger("roomflow.workflow")
-
-
-class StageSummary(BaseModel):
-    step: str
-    stage: str
-    backend: str | None = None
-    ok: bool
-    cached: bool
-    wall_seconds: float
-    original_seconds: float | None = Field(default=None, description="cached: the seconds the stage took when it ran")
-    figures: dict = Field(default_factory=dict)
-    error: str | None = None
-
-
-class RunSummary(BaseModel):
-    capture: str
-    out: str
-    run_id: str
-    stages: list[StageSummary]
-    total_seconds: float
-    failed_step: str | None = None
-    error: str | None = None
-
-
-def check_capture(capture: Path) -> None:
-    """InputError unless ``capture`` is a folder or a video file (nothing is written)."""
-    capture = Path(capture)
-    if capture.is_dir() or (capture.is_file() and capture.suffix.lower() in VIDEO_SUFFIXES):
-        return
-    hint = "pass a 360 video, a folder of equirect frames, or a `roomflow synth` output folder"
-    if not capture.exists():
-        raise InputError(f"capture {capture} does not exist", hint=hint)
-    raise InputError(f"capture {capture} is neither a folder nor a video ({', '.join(sorted(VIDEO_SUFFIXES))})",
-                     hint=hint)
-
-
-def stage_capture(capture: Path, staging: Path) -> Path:
-    """A capture folder for the store: a folder as is, a single video wrapped in a folder."""
-    capture = Path(capture)
-    check_capture(capture)
-    if capture.is_dir():
-        return capture
-    staging.mkdir(parents=True, exist_ok=True)
-    target = staging / f"video{capture.suffix.lower()}"
-    if target.exists():
-        target.unlink()
-    try:
-        target.hardlink_to(capture)
-    except OSError:
-        shutil.copyfile(capture, target)
-    return staging
-
-
-def store_capture(capture: Path, store: ArtifactStore, staging: Path) -> dict[str, ArtifactRef]:
-    """Put a capture (folder or video) into ``store``: the run's given inputs, ``capture`` and, for a
-    synthetic capture, ``truth`` (its truth/scene.json)."""
-    capture_ref = store.put_tree(stage_capture(capture, staging), name="capture")
-    given: dict[str, ArtifactRef] = {"capture": capture_ref}
-    members = store.tree_members(capture_ref)
-    if "truth/scene.json" in members:
-        given["truth"] = members["truth/scene.json"]
-    return given
 
 
 def _print_step(step: Step, result) -> None:
@@ -118,28 +54,11 @@ def run_capture(capture: Path, out: Path, config: RunConfig, executor=None,
     except StageFailed as error:
         failure, manifest = error, error.manifest
     summary = summarise(manifest, spec, config, capture, out, time.monotonic() - started, failure)
-    from roomflow.workflow.html import write_report
-
     write_report(store, manifest, summary, config, out)
     if failure is not None:
         raise RoomflowError(failure.message, hint=failure.hint or "see the stage's message above; "
                             "`--backend STAGE=NAME` picks another backend, `--until STAGE` stops earlier")
     return manifest, summary
-
-
-def summarise(manifest: RunManifest | None, spec, config: RunConfig, capture: Path, out: Path,
-              total: float, failure: StageFailed | None) -> RunSummary:
-    stages = []
-    for record in (manifest.steps if manifest else []):
-        result = record.result
-        stages.append(StageSummary(step=record.step, stage=record.stage, backend=record.job.params.get("backend"),
-                                   ok=result.ok, cached=result.cached, wall_seconds=result.wall_seconds,
-                                   original_seconds=result.original_wall_seconds,
-                                   figures=result.figures, error=result.error))
-    failed = next((s.step for s in stages if not s.ok), None)
-    return RunSummary(capture=str(capture), out=str(out), run_id=manifest.run_id if manifest else "",
-                      stages=stages, total_seconds=total, failed_step=failed,
-                      error=failure.message if failure else None)
 
 
 def print_summary(summary: RunSummary) -> None:

@@ -29,7 +29,7 @@ def register_whatif(commands) -> None:
 def cmd_whatif(args: argparse.Namespace) -> int:
     from roomflow.core.contracts.loading import load_model
     from roomflow.core.contracts.scene import Scene
-    from roomflow.workflow.steps import cfd_steps, with_thermal
+    from roomflow.core.runs.plan import cfd_steps, with_thermal
     from roomflow.core.runner import PipelineSpec, run_pipeline
     from roomflow.core.store.folder import FolderStore
 

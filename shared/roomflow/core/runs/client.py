@@ -17,9 +17,12 @@ from roomflow.core.bus.state import RUNS_BUCKET, StateBus
 from roomflow.core.contracts.artifact import MediaType
 from roomflow.core.errors import InputError, NotFoundError
 from roomflow.core.store.base import ArtifactStore
-from roomflow.orchestrator.state import RunState, Submission, manifest_of
-from roomflow.workflow.config import RunConfig
-from roomflow.workflow.steps import build_pipeline, cfd_steps
+from roomflow.core.runs.capture import store_capture
+from roomflow.core.runs.report import write_report
+from roomflow.core.runs.state import RunState, Submission, manifest_of
+from roomflow.core.runs.summary import summarise
+from roomflow.core.runs.config import RunConfig
+from roomflow.core.runs.plan import build_pipeline, cfd_steps
 
 
 def is_scene_file(path: Path) -> bool:
@@ -30,8 +33,6 @@ def is_scene_file(path: Path) -> bool:
 def capture_submission(capture: Path, store: ArtifactStore, config: RunConfig, labels: dict[str, str] | None = None,
                        staging: Path | None = None) -> Submission:
     """Upload a capture (tree) and describe the whole pipeline on it."""
-    from roomflow.workflow.run import store_capture
-
     given = store_capture(Path(capture), store, staging or Path(capture).parent / ".capture-staging")
     spec = build_pipeline(config, has_truth="truth" in given)
     return Submission(spec=spec, given=given, labels={"capture": str(capture), **(labels or {})},
@@ -132,9 +133,6 @@ def status_lines(run: RunState) -> list[str]:
 
 def write_result(run: RunState, store: ArtifactStore, out: Path) -> list[Path]:
     """report.html, report.json, scene.json and metrics.json of a finished run in ``out``."""
-    from roomflow.workflow.html import write_report
-    from roomflow.workflow.run import summarise
-
     if run.status == "running":
         raise InputError(f"run {run.run_id} is still running ({100 * run.progress():.0f}% done)",
                          hint="`roomflow status RUN` shows where it is; fetch the result when it is done")

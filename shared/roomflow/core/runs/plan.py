@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from roomflow.workflow.config import PIPELINE_STAGES, RunConfig
+from roomflow.core.runs.config import PIPELINE_STAGES, RunConfig
 from roomflow.core.runner import PipelineSpec, Step
 
 
@@ -42,7 +42,7 @@ def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
     return PipelineSpec(steps=steps)
 
 
-#: base cell of each mesh preset, m (as roomflow.mesh.build.PRESETS; workflow names no stage's code)
+#: base cell of each mesh preset, m (as roomflow.mesh.build.PRESETS; the core names no stage's code)
 PRESET_BASE_CELL_M = {"default": 0.08, "coarse": 0.2}
 
 

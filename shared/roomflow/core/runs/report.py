@@ -12,7 +12,7 @@ from typing import Any
 
 from roomflow.core.contracts.metrics import MetricsReport
 from roomflow.core.headline import HEADLINE_STYLE, headline_html, headlines
-from roomflow.workflow.config import RunConfig
+from roomflow.core.runs.config import RunConfig
 from roomflow.core.runner import RunManifest
 
 log = logging.getLogger("roomflow.workflow")
@@ -79,7 +79,7 @@ def collect(store, manifest: RunManifest | None, out: Path) -> dict[str, Any]:
 def _make_pictures(store, manifest: RunManifest, found: dict[str, Any], out: Path) -> None:
     from roomflow.core.contracts.scene import Scene
     from roomflow.core.formats.cloud import open_cloud
-    from roomflow.workflow.pictures import frame_jpeg, top_view_png
+    from roomflow.core.runs.pictures import frame_jpeg, top_view_png
 
     files = out / "report_files"
     pictures = []
