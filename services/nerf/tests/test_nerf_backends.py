@@ -185,25 +185,94 @@ def test_views_recut_larger_match_sfm_views_cut_at_that_size(tmp_path):
     assert report["view_size_px"] == 288 and report["stereo"]["accepted"] >= 1
 
 
-def test_multiview_keeps_a_pixel_only_where_three_views_agree():
-    from roomflow.nerf.multiview import consistent_depth
+def _plane_depth(view, height: float) -> np.ndarray:
+    """Depth (z, m) of the floor plane z = height seen by a CameraView (0 where it is not in front)."""
+    rows, cols = np.mgrid[0:view.height, 0:view.width]
+    camera = np.stack([(cols + 0.5 - view.cx) / view.fx, (rows + 0.5 - view.cy) / view.fy, np.ones(rows.shape)], -1)
+    rays = camera @ view.R  # world directions per unit camera z
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = (height - view.centre[2]) / rays[..., 2]
+    return np.where(np.isfinite(z) & (z > 0), z, 0).astype(np.float32)
 
-    a = np.array([[2.00, 2.00, 2.00, 0.0]], np.float32)
-    b = np.array([[2.01, 2.50, 0.00, 0.0]], np.float32)
-    c = np.array([[1.995, 3.00, 0.00, 3.0]], np.float32)
-    depth, confidence = consistent_depth([a, b, c], tolerance=0.01, min_agreeing=2)
-    # pixel 0: three pair depths within 1 % (kept, their mean); 1: all disagree; 2 and 3: one pair only
-    assert depth[0, 0] == pytest.approx((2.0 + 2.01 + 1.995) / 3) and confidence[0, 0] == 1.0
-    assert (depth[0, 1:] == 0).all() and confidence[0, 1] == pytest.approx(1 / 3)
+
+def test_geometric_consistency_rejects_a_depth_only_its_own_pair_supports():
+    """Four views looking down at a floor from four frames; view 0's depth is wrong (+8 cm) in a patch,
+    and view 1 (the other view of its pair) repeats the error. Forward-backward checks against the
+    other views keep the true floor (supported by all 3), drop the patch (only its own pair's view
+    agrees), and counting that view alone (min_consistent 1: two views) would have kept it."""
+    from roomflow.nerf.multiview import (MultiviewParams, geometric_support, rectified_rotations, reference_points,
+                                         virtual_view)
+
+    K = np.array([[80.0, 0, 64], [0, 80.0, 64], [0, 0, 1]])
+    centres = [np.array([0.0, 0, 1.4]), np.array([0.6, 0, 1.4]), np.array([0, 0.6, 1.4]), np.array([0.6, 0.6, 1.5])]
+    rotation = rectified_rotations(centres[0], centres[1], (90.0,))[0]  # straight down
+    views = [virtual_view(f"v{i}", rotation, c, K, 128, i) for i, c in enumerate(centres)]
+    depths = [_plane_depth(v, 0.0) for v in views]
+    patch = (slice(50, 62), slice(66, 78))
+    depths[0][patch] += 0.08
+    wrong = np.zeros_like(depths[0])
+    wrong[patch] = depths[0][patch]
+    world, _ = reference_points(views[0], wrong, np.zeros((128, 128, 3), np.uint8), 1)
+    camera = world @ views[1].R.T + views[1].t  # view 1 sees the same wrong surface (z-buffered)
+    u = np.floor(camera[:, 0] / camera[:, 2] * 80 + 64).astype(int)
+    v = np.floor(camera[:, 1] / camera[:, 2] * 80 + 64).astype(int)
+    inside = (u >= 0) & (v >= 0) & (u < 128) & (v < 128)
+    depths[1][v[inside], u[inside]] = camera[inside, 2]
+    params = MultiviewParams(reprojection_px=1.5, depth_tolerance_m=0.01, depth_tolerance_rel=0.002)
+    others = [(views[k], depths[k]) for k in (1, 2, 3)]
+    support, checked, depth = geometric_support(views[0], depths[0], others, params)
+    floor = (slice(30, 40), slice(70, 80))
+    assert (support[floor] == 3).all() and np.allclose(depth[floor], 1.4, atol=2e-3)
+    assert (checked[patch] == 3).all() and (support[patch] <= 1).all()
+    assert not (support[patch] >= params.min_consistent).any()
+    assert (support[patch] >= 1).mean() > 0.8  # its own pair's view agrees: two views are not enough
+
+
+def test_rectified_views_of_a_pair_look_around_the_baseline_and_use_the_whole_view(tmp_path):
+    """Rectified rotations: x along the baseline, rolls 45/135 look 45 degrees down; a pair cut from
+    two 360 frames gets depth across the whole view, its first numDisparities columns included
+    (the cuts are widened leftwards; an unwidened SGBM leaves them empty)."""
+    from roomflow.nerf.multiview import MultiviewParams, frame_pairs, frame_poses, pair_views, read_frames
+    from roomflow.nerf.stage import load_cameras
+
+    left, right = np.array([1.0, 1.0, 1.3]), np.array([1.5, 1.2, 1.3])
+    from roomflow.nerf.multiview import rectified_rotations
+
+    for rotation, roll in zip(rectified_rotations(left, right, (45.0, 135.0, 225.0)), (45, 135, 225)):
+        assert np.allclose(rotation @ rotation.T, np.eye(3)) and np.linalg.det(rotation) > 0
+        assert np.allclose(rotation[0], (right - left) / np.linalg.norm(right - left))
+        assert rotation[2][2] == pytest.approx(-np.sin(np.deg2rad(roll)), abs=1e-9)
+    manifest = box_capture(tmp_path / "cap", width=1024, frames=2)
+    frames = _frames(tmp_path, manifest)
+    sfm = run_stage("sfm", {"frames": frames, "capture": tmp_path / "cap"}, tmp_path / "s", backend="oracle",
+                    rig={"size_px": 256})
+    cameras = load_cameras(sfm["cameras"])
+    sparse = xyz_of(open_cloud(sfm["sparse"])).astype(float)
+    poses = frame_poses(cameras)
+    stereo, params = StereoParams(min_checks=3), MultiviewParams(roll_deg=(90.0,))
+    pairs = frame_pairs(poses, stereo, params)
+    assert pairs == [(0, 5)]
+    accepted, rejected, unjudged = pair_views(read_frames(frames, {0, 5}), poses, pairs[0], sparse, stereo,
+                                              params, 256)
+    assert len(accepted) == 1 and accepted[0].depth.shape == (256, 256)
+    depth = accepted[0].depth
+    assert (depth[:, :64] > 0).mean() > 0.5  # the left quarter: inside the disparity range
+    truth = _plane_depth(accepted[0].view, 0.0)  # looking straight down at the floor z = 0
+    good = (depth > 0) & (truth > 0)
+    assert good.mean() > 0.9 and np.median(np.abs(depth[good] - truth[good]) / truth[good]) < 0.012
 
 
 def test_multiview_sees_more_of_the_room_than_pairs_along_the_walk(tmp_path):
     """Oracle poses of a textured box: every view against its neighbours (not only the next frames')
     gives more points than the stereo backend at the same accuracy."""
     manifest = box_capture(tmp_path / "cap", width=768, frames=4)
-    sfm = run_stage("sfm", {"frames": _frames(tmp_path, manifest), "capture": tmp_path / "cap"}, tmp_path / "s",
+    frames = _frames(tmp_path, manifest)
+    sfm = run_stage("sfm", {"frames": frames, "capture": tmp_path / "cap"}, tmp_path / "s",
                     backend="oracle", rig={"size_px": 192})
     inputs = {"cameras": sfm["cameras"], "views": sfm["views"], "sparse": sfm["sparse"], "capture": tmp_path / "cap"}
+    with pytest.raises(InputError, match="needs input `frames`"):
+        run_stage("nerf", inputs, tmp_path / "no-frames", backend="multiview")
+    inputs["frames"] = frames
     reports = {}
     for backend in ("stereo", "multiview"):
         out = run_stage("nerf", inputs, tmp_path / backend, backend=backend, stereo={"min_checks": 3})

@@ -1,22 +1,31 @@
-"""The `multiview` dense backend (CPU): every view a reference, depth checked across at least three views.
+"""The `multiview` dense backend (CPU): rectified pairs cut from the 360 frames, kept where >= 3 views agree.
 
-Per reference view, up to ``neighbours`` other views (any frame: across lanes of the walk too) are
-chosen by a usable baseline, optical axes within ``max_axis_angle_deg``, a sideways baseline (the
-rectification of roomflow.nerf.stereo) and the sparse SfM points both see, best first. Each
-(reference, neighbour) pair is rectified and matched by SGBM and judged against the sparse points
-(roomflow.nerf.stereo.pair_depth); its depth is re-projected into the reference camera (a z-buffer).
-A reference pixel is kept when at least ``min_agreeing`` pair depths agree within
-``agree_tolerance`` (relative) of their median -- the pixel is then seen consistently by at least
-min_agreeing + 1 views -- with confidence = agreeing pairs / judged pairs. Oblique horizontal
-surfaces (seats, table tops) survive because they are matched in whichever neighbours see them,
-not only in the next frame along the walk. Kept points are fused by voxel (roomflow.nerf.fusion).
+1. Pairs. Every frame is paired with its ``pair_frames`` nearest frames (any lane of the walk)
+   within the stereo baseline range. A pair of 360 frames can be rectified in any direction
+   around its baseline, so instead of pairing the rig's fixed views (whose optical axes differ by
+   up to 90 degrees between lanes) each pair gets ``directions`` rectified pinhole views cut
+   straight from both equirect frames with the SfM poses: x along the baseline, optical axes at
+   ``roll_deg`` around it (45 degrees down to each side sees seats and table tops from above,
+   from both lanes). Each cut is matched by SGBM and judged against the sparse SfM points
+   (roomflow.nerf.stereo); its left camera is a virtual view with a depth map.
+2. Edges. Pixels next to a depth jump (occlusion boundaries, where SGBM fattens the foreground)
+   are dropped.
+3. Geometric consistency (forward-backward, as in COLMAP's fusion): a pixel's point is projected
+   into ``consistency_views`` virtual views of other pairs that share the most sparse points; their
+   depth there is back-projected and projected back: the view supports the pixel when the round
+   trip lands within ``reprojection_px`` and its depth within depth_tolerance_m +
+   depth_tolerance_rel x depth. A pixel is kept with >= ``min_consistent`` supporting views of other
+   pairs (so >= 3 views, >= 2 independent matches), at the mean of the agreeing depths, with
+   confidence = supporting / checked views.
+4. Fusion: kept points are averaged per voxel (roomflow.nerf.fusion).
+Pixel coordinates here follow CameraView (pixel centres at +0.5).
 """
 
 from __future__ import annotations
 
 import logging
-import warnings
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
@@ -24,22 +33,46 @@ import numpy as np
 from pydantic import Field
 
 from roomflow.core.contracts.cameras import CameraSet, CameraView
+from roomflow.core.contracts.frames import load_frames_manifest
+from roomflow.core.errors import InputError
+from roomflow.core.geometry.equirect import pinhole_intrinsics, pinhole_maps
 from roomflow.core.params import StageParams
-from roomflow.nerf.stereo import StereoParams, backproject, pair_depth
+from roomflow.nerf.stereo import StereoParams, disparity_range, sgbm_depth, sparse_agreement, sparse_in_view
 
 log = logging.getLogger("roomflow.nerf.multiview")
 
 
 class MultiviewParams(StageParams):
-    neighbours: int = Field(default=4, ge=2, description="neighbour views per reference view")
-    max_axis_angle_deg: float = Field(default=50.0, gt=0, le=90, description="largest angle between optical axes")
-    min_shared_points: int = Field(default=20, ge=1, description="sparse points a neighbour must share with the reference")
-    agree_tolerance: float = Field(default=0.01, gt=0, description="relative depth agreement of two pair depths")
-    min_agreeing: int = Field(default=2, ge=1, description=(
-        "pair depths that must agree at a pixel (the pixel is then seen by this many + 1 views)"))
+    pair_frames: int = Field(default=4, ge=1, description="pair each frame with its N nearest frames (any lane)")
+    roll_deg: tuple[float, ...] = Field(default=(45.0, 135.0, 225.0, 315.0), description=(
+        "optical axes of a pair's rectified views around the baseline, degrees from horizontal-left; "
+        "45 and 135 look 45 degrees down to either side"))
+    fov_deg: float = Field(default=100.0, gt=10, lt=170, description="field of view of a rectified view")
+    size_px: int | None = Field(default=None, ge=32, le=4096, description=(
+        "rectified view size, px (None: nerf view_size_px, else sfm's view size)"))
+    edge_ratio: float = Field(default=0.04, gt=0, description=(
+        "a pixel is at a depth jump when its window's depth range exceeds this share of its depth"))
+    edge_px: int = Field(default=2, ge=0, description="half-width of that window, px (0: no edge filter)")
+    consistency_views: int = Field(default=8, ge=1, description="views of other pairs each pixel is checked against")
+    min_shared_points: int = Field(default=20, ge=1, description="sparse points such a view must share")
+    min_consistent: int = Field(default=2, ge=1, description=(
+        "views of other pairs that must support a pixel (it is then seen by this many + 2 views)"))
+    reprojection_px: float = Field(default=1.5, gt=0, description="forward-backward reprojection error, px")
+    depth_tolerance_m: float = Field(default=0.01, ge=0, description="depth agreement, m (plus the relative part)")
+    depth_tolerance_rel: float = Field(default=0.002, ge=0, description="depth agreement, share of the depth")
     min_confidence: float = Field(default=0.0, ge=0, le=1, description="drop pixels below this confidence")
     min_references: int = Field(default=1, ge=1, description=(
-        "fusion: reference views whose consistent depth must fall in a voxel to keep it"))
+        "fusion: views whose consistent depth must fall in a voxel to keep it"))
+
+
+@dataclass
+class VirtualDepth:
+    """The left camera of a rectified pair (a CameraView), its depth (m, 0 = none) and colour (BGR)."""
+
+    view: CameraView
+    depth: np.ndarray
+    image: np.ndarray
+    pair: tuple[int, int]
 
 
 def _visible(points: np.ndarray, view: CameraView) -> np.ndarray:
@@ -52,69 +85,182 @@ def _visible(points: np.ndarray, view: CameraView) -> np.ndarray:
     return front & (u >= 0) & (v >= 0) & (u < view.width) & (v < view.height)
 
 
-def choose_neighbours(cameras: CameraSet, sparse: np.ndarray, stereo: StereoParams,
-                      params: MultiviewParams) -> dict[str, list[CameraView]]:
-    """Reference view name -> its neighbour views, most shared sparse points first."""
-    views = list(cameras.views)
-    sample = sparse[np.random.default_rng(0).choice(len(sparse), min(len(sparse), 20_000), replace=False)] \
-        if len(sparse) else sparse
-    seen = np.stack([_visible(sample, v) for v in views]) if len(sample) else np.zeros((len(views), 0), bool)
-    centres = np.stack([v.centre for v in views])
-    axes = np.stack([v.R[2] for v in views])
-    max_cosine_side = np.cos(np.deg2rad(stereo.min_side_angle_deg))
-    min_axis_cosine = np.cos(np.deg2rad(params.max_axis_angle_deg))
-    chosen: dict[str, list[CameraView]] = {}
-    for index, view in enumerate(views):
-        baseline = centres - centres[index]
-        length = np.linalg.norm(baseline, axis=1)
-        mean_axis = axes + axes[index]
+def _sample(sparse: np.ndarray, size: int = 20_000) -> np.ndarray:
+    if len(sparse) <= size:
+        return sparse
+    return sparse[np.random.default_rng(0).choice(len(sparse), size, replace=False)]
+
+
+def frame_poses(cameras: CameraSet) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """frame index -> (centre, world-from-panorama rotation) from its rig views' SfM poses."""
+    poses: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    for view in cameras.views:
+        if view.frame_index is None or view.rotation_from_panorama is None or view.frame_index in poses:
+            continue
+        pano_from_world = np.asarray(view.rotation_from_panorama).T @ view.R
+        poses[view.frame_index] = (view.centre, pano_from_world.T)
+    return poses
+
+
+def frame_pairs(poses: dict[int, tuple[np.ndarray, np.ndarray]], stereo: StereoParams,
+                params: MultiviewParams) -> list[tuple[int, int]]:
+    """Unordered frame pairs: each frame with its ``pair_frames`` nearest within the baseline range."""
+    frames = sorted(poses)
+    if len(frames) < 2:
+        return []
+    centres = np.stack([poses[f][0] for f in frames])
+    distance = np.linalg.norm(centres[:, None] - centres[None], axis=-1)
+    pairs = set()
+    for index in range(len(frames)):
+        usable = (distance[index] >= stereo.min_baseline_m) & (distance[index] <= stereo.max_baseline_m)
+        usable[index] = False
+        for other in np.flatnonzero(usable)[np.argsort(distance[index][usable], kind="stable")][:params.pair_frames]:
+            pairs.add((frames[min(index, other)], frames[max(index, other)]))
+    return sorted(pairs)
+
+
+def rectified_rotations(left: np.ndarray, right: np.ndarray, roll_deg: tuple[float, ...]) -> list[np.ndarray]:
+    """World -> rectified camera rotations (rows x, y, z) of a pair: x along the baseline left -> right,
+    z at each roll around it (0 and 180: horizontal, to either side; 90: straight down)."""
+    x = (right - left) / np.linalg.norm(right - left)
+    side = np.cross(x, [0.0, 0.0, 1.0])
+    if np.linalg.norm(side) < 1e-6:  # a vertical baseline: any side will do
+        side = np.cross(x, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    down = np.cross(x, side)
+    if down[2] > 0:  # keep 'down' pointing down whatever the baseline's direction
+        side, down = -side, -down
+    rotations = []
+    for roll in np.deg2rad(np.asarray(roll_deg, float)):
+        z = np.cos(roll) * side + np.sin(roll) * down
+        rotations.append(np.stack([x, np.cross(z, x), z]))
+    return rotations
+
+
+def virtual_view(name: str, rotation: np.ndarray, centre: np.ndarray, K: np.ndarray, size: int,
+                 frame_index: int) -> CameraView:
+    return CameraView(name=name, image=f"{name}.jpg", width=size, height=size, fx=K[0, 0], fy=K[1, 1], cx=K[0, 2],
+                      cy=K[1, 2], rotation=rotation.tolist(), translation=tuple(-rotation @ centre),
+                      frame_index=frame_index)
+
+
+def pair_views(images: dict[int, np.ndarray], poses: dict[int, tuple[np.ndarray, np.ndarray]], pair: tuple[int, int],
+               sparse: np.ndarray, stereo: StereoParams, params: MultiviewParams, size: int
+               ) -> tuple[list[VirtualDepth], int, int]:
+    """The rectified views of one frame pair with their SGBM depth: (accepted, rejected, unjudged)."""
+    (c_l, world_from_pano_l), (c_r, world_from_pano_r) = poses[pair[0]], poses[pair[1]]
+    K = pinhole_intrinsics(size, params.fov_deg)
+    baseline = float(np.linalg.norm(c_r - c_l))
+    accepted, rejected, unjudged = [], 0, 0
+    for index, rotation in enumerate(rectified_rotations(c_l, c_r, params.roll_deg)):
+        view = virtual_view(f"pair{pair[0]:04d}_{pair[1]:04d}_r{index}", rotation, c_l, K, size, pair[0])
+        extrinsic = np.eye(4)
+        extrinsic[:3, :3], extrinsic[:3, 3] = rotation, view.t
+        K_cv = K.copy()
+        K_cv[:2, 2] -= 0.5  # sparse_in_view rounds OpenCV pixel coordinates
+        u, v, z_sparse = sparse_in_view(sparse, extrinsic, K_cv, size, size)
+        if len(z_sparse) < stereo.min_checks:
+            unjudged += 1
+            continue
+        # both cuts widened leftwards by the disparity range: SGBM finds no match in the first
+        # numDisparities columns, which the 360 frames can fill (a view cut alone loses them)
+        disparities = disparity_range(K[0, 0], baseline, float(np.percentile(z_sparse, 2)) * 0.7, stereo)
+        K_wide = K.copy()
+        K_wide[0, 2] += disparities
+        cuts = []
+        for image, world_from_pano in ((images[pair[0]], world_from_pano_l), (images[pair[1]], world_from_pano_r)):
+            maps = pinhole_maps(rotation @ world_from_pano, K_wide, size + disparities, size, image.shape[1],
+                                image.shape[0])
+            cuts.append(cv2.remap(image, *maps, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP))
+        depth = sgbm_depth(cuts[0], cuts[1], K[0, 0], baseline, 0.0, stereo, disparities)[:, disparities:]
+        cuts[0] = np.ascontiguousarray(cuts[0][:, disparities:])
+        judged = sparse_agreement(depth, u, v, z_sparse, stereo)
+        if judged is None:
+            unjudged += 1
+        elif judged[0] < stereo.min_agree_share:
+            rejected += 1
+        else:
+            accepted.append(VirtualDepth(view, depth, cuts[0], pair))
+    return accepted, rejected, unjudged
+
+
+def consistency_neighbours(views: list[VirtualDepth], sparse: np.ndarray, count: int,
+                           min_shared: int) -> list[list[int]]:
+    """Per view, the ``count`` views of other pairs sharing the most sparse points with it."""
+    sample = _sample(sparse)
+    if not len(sample):
+        return [[] for _ in views]
+    seen = np.stack([_visible(sample, item.view) for item in views]).astype(np.float32)
+    shared = seen @ seen.T
+    pairs = [item.pair for item in views]
+    out = []
+    for index in range(len(views)):
+        row = shared[index].copy()
+        row[[k for k in range(len(views)) if pairs[k] == pairs[index]]] = -1  # its own pair proves nothing
+        out.append([int(k) for k in np.argsort(-row, kind="stable")[:count] if row[k] >= min_shared])
+    return out
+
+
+def drop_depth_edges(depth: np.ndarray, ratio: float, half_width: int) -> np.ndarray:
+    """``depth`` with 0 where the depths in the (2 half_width + 1)^2 window around a pixel (empty
+    pixels ignored) span more than ``ratio`` x its depth: both sides of an occlusion boundary."""
+    if half_width == 0:
+        return depth
+    kernel = np.ones((2 * half_width + 1,) * 2, np.uint8)
+    high = cv2.dilate(depth, kernel, borderType=cv2.BORDER_REPLICATE)
+    low = cv2.erode(np.where(depth > 0, depth, np.inf).astype(np.float32), kernel, borderType=cv2.BORDER_REPLICATE)
+    jump = (high - low) > ratio * np.maximum(depth, 1e-6)
+    return np.where(jump, 0, depth).astype(np.float32)
+
+
+def geometric_support(view: CameraView, depth: np.ndarray, others: list[tuple[CameraView, np.ndarray]],
+                      params: MultiviewParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forward-backward check of every pixel with a depth against other views' depth maps.
+
+    Returns per pixel of ``view``: supporting views (count), checked views (the point projects
+    inside them onto a depth) and the mean of its depth and the supporting round-trip depths."""
+    rows, cols = np.nonzero(depth > 0)
+    z = depth[rows, cols].astype(np.float64)
+    K = view.K
+    u0, v0 = cols + 0.5, rows + 0.5
+    world = (np.stack([(u0 - K[0, 2]) / K[0, 0] * z, (v0 - K[1, 2]) / K[1, 1] * z, z], axis=1) - view.t) @ view.R
+    support = np.zeros(len(z), np.int32)
+    checked = np.zeros(len(z), np.int32)
+    total = z.copy()
+    tolerance = params.depth_tolerance_m + params.depth_tolerance_rel * z
+    for other, other_depth in others:
+        camera = world @ other.R.T + other.t
+        front = camera[:, 2] > 1e-3
         with np.errstate(divide="ignore", invalid="ignore"):
-            side = np.abs(np.sum(baseline * mean_axis, axis=1)) / length / np.linalg.norm(mean_axis, axis=1)
-        shared = (seen & seen[index]).sum(axis=1)
-        ok = ((length >= stereo.min_baseline_m) & (length <= stereo.max_baseline_m) & (side <= max_cosine_side)
-              & (axes @ axes[index] >= min_axis_cosine) & (shared >= params.min_shared_points))
-        ok[index] = False
-        order = np.flatnonzero(ok)[np.argsort(-shared[ok], kind="stable")][:params.neighbours]
-        chosen[view.name] = [views[k] for k in order]
-    return chosen
-
-
-def _zbuffer(world: np.ndarray, view: CameraView) -> np.ndarray:
-    """Depth map (m, 0 = none) of world points seen by ``view``: the nearest per pixel."""
-    camera = world @ view.R.T + view.t
-    z = camera[:, 2]
-    front = z > 1e-3
-    uv = camera[front] @ view.K.T
-    u = np.floor(uv[:, 0] / uv[:, 2]).astype(np.int64)
-    v = np.floor(uv[:, 1] / uv[:, 2]).astype(np.int64)
-    z = z[front]
-    inside = (u >= 0) & (v >= 0) & (u < view.width) & (v < view.height)
-    flat = v[inside] * view.width + u[inside]
-    depth = np.full(view.width * view.height, np.inf, np.float32)
-    np.minimum.at(depth, flat, z[inside].astype(np.float32))
-    depth[~np.isfinite(depth)] = 0
-    return depth.reshape(view.height, view.width)
-
-
-def consistent_depth(maps: list[np.ndarray], tolerance: float, min_agreeing: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per pixel of the reference: the mean of the pair depths within ``tolerance`` of their median
-    (0 where fewer than ``min_agreeing`` agree) and the confidence (agreeing / pairs with a depth)."""
-    stack = np.stack(maps)  # (k, H, W), 0 = no depth
-    valid = stack > 0
-    count = valid.sum(axis=0)
-    masked = np.where(valid, stack, np.nan)
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # pixels no pair saw: all-NaN medians
-        median = np.nanmedian(masked, axis=0)
-        agree = valid & (np.abs(stack - median) <= tolerance * median)
-    agreeing = agree.sum(axis=0)
-    depth = np.where(agreeing >= min_agreeing, np.where(agree, stack, 0).sum(axis=0) / np.maximum(agreeing, 1), 0)
-    confidence = np.where(count > 0, agreeing / np.maximum(count, 1), 0.0)
-    return depth.astype(np.float32), confidence.astype(np.float32)
+            u = np.floor(other.fx * camera[:, 0] / camera[:, 2] + other.cx)
+            v = np.floor(other.fy * camera[:, 1] / camera[:, 2] + other.cy)
+        inside = front & (u >= 0) & (v >= 0) & (u < other.width) & (v < other.height)
+        ui, vi = np.where(inside, u, 0).astype(np.int64), np.where(inside, v, 0).astype(np.int64)
+        z_other = np.where(inside, other_depth[vi, ui], 0).astype(np.float64)
+        seen = z_other > 0
+        checked += seen
+        # back-project the other view's pixel at its own depth, then into this view
+        back = np.stack([(ui + 0.5 - other.cx) / other.fx * z_other, (vi + 0.5 - other.cy) / other.fy * z_other,
+                         z_other], axis=1)
+        here = ((back - other.t) @ other.R) @ view.R.T + view.t
+        with np.errstate(divide="ignore", invalid="ignore"):
+            du = view.fx * here[:, 0] / here[:, 2] + view.cx - u0
+            dv = view.fy * here[:, 1] / here[:, 2] + view.cy - v0
+        good = seen & (here[:, 2] > 0) & (np.hypot(du, dv) <= params.reprojection_px) \
+            & (np.abs(here[:, 2] - z) <= tolerance)
+        support += good
+        total += np.where(good, here[:, 2], 0)
+    shape = depth.shape
+    out_support = np.zeros(shape, np.int32)
+    out_checked = np.zeros(shape, np.int32)
+    out_depth = np.zeros(shape, np.float32)
+    out_support[rows, cols], out_checked[rows, cols] = support, checked
+    out_depth[rows, cols] = total / (support + 1)
+    return out_support, out_checked, out_depth
 
 
 def reference_points(view: CameraView, depth: np.ndarray, image: np.ndarray, stride: int):
-    """World points (N,3) and RGB of the reference pixels with a depth (every stride-th)."""
+    """World points (N,3) and RGB of the pixels with a depth (every stride-th)."""
     rows, cols = np.nonzero(depth[::stride, ::stride] > 0)
     rows, cols = rows * stride, cols * stride
     z = depth[rows, cols].astype(np.float64)
@@ -124,42 +270,66 @@ def reference_points(view: CameraView, depth: np.ndarray, image: np.ndarray, str
     return world, cv2.cvtColor(image, cv2.COLOR_BGR2RGB)[rows, cols]
 
 
-def dense_multiview(cameras: CameraSet, views_dir: Path, sparse: np.ndarray, stereo: StereoParams,
-                    params: MultiviewParams, track: Callable = lambda items, **_: items
-                    ) -> tuple[Iterator[tuple[np.ndarray, np.ndarray]], dict]:
+def read_frames(frames_dir: Path, indices: set[int]) -> dict[int, np.ndarray]:
+    """The equirect images (BGR) of the given frame indices from an ingest frames folder."""
+    manifest = load_frames_manifest(frames_dir)
+    paths = {f.index: Path(frames_dir) / f.image for f in manifest.frames if f.index in indices}
+    missing = sorted(indices - set(paths))
+    if missing:
+        raise InputError(f"nerf multiview: frames {missing[:5]} of the cameras are not in {frames_dir}",
+                         hint="pass the ingest frames the cameras were posed from")
+    images = {}
+    for index, path in paths.items():
+        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if image is None:
+            raise InputError(f"cannot read frame image {path}", hint="re-run ingest")
+        images[index] = image
+    return images
+
+
+def dense_multiview(cameras: CameraSet, frames_dir: Path, sparse: np.ndarray, stereo: StereoParams,
+                    params: MultiviewParams, size_px: int | None = None,
+                    track: Callable = lambda items, **_: items) -> tuple[Iterator[tuple[np.ndarray, np.ndarray]], dict]:
     """Fused multi-view-consistent points (chunks of (xyz, rgb), room frame) and a report."""
     from roomflow.nerf.fusion import VoxelVotes
 
-    neighbours = choose_neighbours(cameras, sparse, stereo, params)
+    poses = frame_poses(cameras)
+    size = params.size_px or size_px or cameras.views[0].width
+    pairs = frame_pairs(poses, stereo, params)
+    images = read_frames(frames_dir, {f for pair in pairs for f in pair})
+    views: list[VirtualDepth] = []
+    rejected = unjudged = 0
+    for pair in track(pairs, desc="multiview pairs"):
+        accepted, pair_rejected, pair_unjudged = pair_views(images, poses, pair, sparse, stereo, params, size)
+        for item in accepted:
+            item.depth = drop_depth_edges(item.depth, params.edge_ratio, params.edge_px)
+        views.extend(accepted)
+        rejected += pair_rejected
+        unjudged += pair_unjudged
+    images.clear()
+    checks = consistency_neighbours(views, sparse, params.consistency_views, params.min_shared_points)
     votes = VoxelVotes(stereo.voxel_m)
-    pairs = accepted = rejected = references = 0
-    kept_pixels, confidences = 0, []
-    for view in track(cameras.views, desc="reference views"):
-        maps = []
-        for other in neighbours[view.name]:
-            pairs += 1
-            result = pair_depth(view, other, Path(views_dir), sparse, stereo)
-            if result is None or result.agree_share < stereo.min_agree_share:
-                rejected += 1
-                continue
-            accepted += 1
-            maps.append(_zbuffer(backproject(result, 1)[0], view))
-        if len(maps) < params.min_agreeing:
-            continue
-        depth, confidence = consistent_depth(maps, params.agree_tolerance, params.min_agreeing)
-        depth[confidence < params.min_confidence] = 0
-        image = cv2.imread(str(Path(views_dir) / view.image), cv2.IMREAD_COLOR)
-        if image is None:
+    references = kept_pixels = candidate_pixels = 0
+    confidences = []
+    for index in track(range(len(views)), desc="consistency"):
+        item = views[index]
+        others = [(views[k].view, views[k].depth) for k in checks[index]]
+        support, checked, depth = geometric_support(item.view, item.depth, others, params)
+        confidence = np.where(checked > 0, support / np.maximum(checked, 1), 0.0)
+        keep = (support >= params.min_consistent) & (confidence >= params.min_confidence)
+        candidate_pixels += int((item.depth > 0).sum())
+        if not keep.any():
             continue
         references += 1
-        kept = depth > 0
-        kept_pixels += int(kept.sum())
-        confidences.append(float(confidence[kept].mean()) if kept.any() else 0.0)
-        votes.add_map(*reference_points(view, depth, image, stereo.pixel_stride))
+        kept_pixels += int(keep.sum())
+        confidences.append(float(confidence[keep].mean()))
+        votes.add_map(*reference_points(item.view, np.where(keep, depth, 0), item.image, stereo.pixel_stride))
     xyz, rgb, maps_per_point = votes.result(params.min_references)
-    report = {"references": references, "pairs": pairs, "accepted": accepted, "rejected": rejected,
-              "kept_pixels": kept_pixels, "mean_confidence": float(np.mean(confidences)) if confidences else 0.0,
-              "points": len(xyz), "mean_maps_per_point": float(maps_per_point.mean()) if len(xyz) else 0.0}
+    report = {"frame_pairs": len(pairs), "pairs": len(pairs) * len(params.roll_deg), "accepted": len(views),
+              "rejected": rejected, "unjudged": unjudged, "view_px": size, "references": references,
+              "candidate_pixels": candidate_pixels, "kept_pixels": kept_pixels,
+              "mean_confidence": float(np.mean(confidences)) if confidences else 0.0, "points": len(xyz),
+              "mean_maps_per_point": float(maps_per_point.mean()) if len(xyz) else 0.0}
 
     def chunks(size: int = 2_000_000) -> Iterator[tuple[np.ndarray, np.ndarray]]:
         for start in range(0, len(xyz), size):

@@ -24,16 +24,17 @@ from roomflow.core.stages import StageContext, stage
 
 class NerfParams(StageParams):
     backend: Literal["stereo", "multiview", "nerfstudio", "oracle"] = Field(default="stereo", description=(
-        "stereo: SGBM pairs along the walk + voxel votes on CPU (fast); multiview: every view against up to 4 "
-        "neighbours, kept where >= 3 views agree (CPU, ~3x stereo's time); nerfstudio: nerfacto on a GPU; "
-        "oracle: truth depth of a synthetic capture"))
+        "stereo: SGBM pairs along the walk + voxel votes on CPU (fast); multiview: rectified pairs cut from the 360 "
+        "frames (needs input frames) around each baseline to nearby frames of any lane, kept where a forward-backward "
+        "check finds >= 3 views agreeing (CPU); nerfstudio: nerfacto on a GPU; oracle: truth depth of a synthetic capture"))
     stereo: StereoParams = Field(default_factory=StereoParams, description="SGBM and pair checks (stereo, multiview)")
     multiview: MultiviewParams = Field(default_factory=MultiviewParams)
     nerfstudio: NerfstudioParams = Field(default_factory=NerfstudioParams)
     oracle: OracleParams = Field(default_factory=OracleParams)
     view_size_px: int | None = Field(default=None, ge=32, le=4096, description=(
-        "stereo, multiview: re-cut the views at this size from the equirect frames (input frames) with the SfM poses "
-        "and scaled intrinsics, so SfM runs on small views and the dense step on large ones; None: sfm's views"))
+        "stereo: re-cut the views at this size from the equirect frames (input frames) with the SfM poses and scaled "
+        "intrinsics, so SfM runs on small views and the dense step on large ones; multiview: the size of its "
+        "rectified views (unless multiview.size_px); None: sfm's view size"))
     export_ply: bool = Field(default=False, description="also write cloud.ply (for people)")
     quality_points: int = Field(default=200_000, ge=1000, description="points sampled for the truth distance")
 
@@ -45,10 +46,10 @@ def load_cameras(path: Path) -> CameraSet:
         raise InputError(f"{path}: not a camera set: {error}", hint="give the `cameras` output of sfm") from None
 
 
-@stage("nerf", version="2", params=NerfParams,
+@stage("nerf", version="3", params=NerfParams,
        inputs={"cameras": "CameraSet JSON (room frame)", "views": "folder of the view JPEGs",
                "sparse": "sparse SfM points (cloud .npy)", "capture": "synthetic capture (oracle, truth report)",
-               "frames": "ingest frames folder (equirect; needed by view_size_px)"},
+               "frames": "ingest frames folder (equirect; needed by view_size_px and backend multiview)"},
        optional_inputs=("views", "sparse", "capture", "frames"), resources="cpu",
        outputs={"cloud": "dense cloud, roomflow .npy, room frame, m", "report": "JSON quality report",
                 "ply": "binary PLY of the cloud (only with export_ply)"})
@@ -69,19 +70,27 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
             if name not in ctx.inputs:
                 raise InputError(f"nerf backend {params.backend!r} needs input `{name}` (from sfm)")
         sparse = xyz_of(open_cloud(ctx.inputs["sparse"])).astype(np.float64)
-        if params.backend in ("stereo", "multiview"):
+        if params.backend == "multiview":
+            if "frames" not in ctx.inputs:
+                raise InputError("nerf backend 'multiview' needs input `frames` (the ingest frames: it cuts its "
+                                 "rectified pairs from the 360 frames)",
+                                 hint="pass --in frames=<ingest frames folder>, or set nerf view_size_px in a run")
+            chunks, pair_report = dense_multiview(cameras, Path(ctx.inputs["frames"]), sparse, params.stereo,
+                                                  params.multiview, size_px=params.view_size_px,
+                                                  track=ctx.progress.track)
+            report["multiview"] = pair_report
+            if pair_report["accepted"] == 0:
+                raise InputError(f"no multiview pair passed the sparse-point check ({pair_report})",
+                                 hint="the frames may be too close or too far apart; check the sfm report")
+        elif params.backend == "stereo":
             views_dir = Path(ctx.inputs["views"])
             dense_cameras = cameras
             if params.view_size_px is not None:
                 dense_cameras, views_dir = _recut(ctx, cameras, params.view_size_px)
                 report["view_size_px"] = params.view_size_px
-            if params.backend == "stereo":
-                chunks, pair_report = dense_stereo(dense_cameras, views_dir, sparse, params.stereo,
-                                                   track=ctx.progress.track)
-            else:
-                chunks, pair_report = dense_multiview(dense_cameras, views_dir, sparse, params.stereo,
-                                                      params.multiview, track=ctx.progress.track)
-            report[params.backend] = pair_report
+            chunks, pair_report = dense_stereo(dense_cameras, views_dir, sparse, params.stereo,
+                                               track=ctx.progress.track)
+            report["stereo"] = pair_report
             if pair_report["accepted"] == 0:
                 raise InputError(f"no stereo pair passed the sparse-point check ({pair_report})",
                                  hint="the frames may be too close or too far apart; check the sfm report")

@@ -128,6 +128,45 @@ def sparse_in_view(points: np.ndarray, extrinsic: np.ndarray, K: np.ndarray, wid
     return np.rint(u[inside]).astype(int), np.rint(v[inside]).astype(int), camera[inside, 2]
 
 
+def disparity_range(focal: float, baseline: float, near_m: float, params: StereoParams, width: int | None = None) -> int:
+    """SGBM numDisparities (a multiple of 16) that reaches depth ``near_m``, capped (and at width / 2)."""
+    cap = min(params.max_disparities, width / 2) if width else params.max_disparities
+    near = max(params.min_depth_m, near_m)
+    return max(16, int(np.ceil(min(focal * baseline / near, cap) / 16.0)) * 16)
+
+
+def sgbm_depth(rect_l: np.ndarray, rect_r: np.ndarray, focal: float, baseline: float, near_m: float,
+               params: StereoParams, disparities: int | None = None) -> np.ndarray:
+    """Depth (m along the optical axis, 0 = none) of the left image of a rectified pair by SGBM,
+    disparities searched down to ``near_m`` (or ``disparities`` given). The first numDisparities
+    columns of the left image find no match: callers that want them widen both images leftwards."""
+    if disparities is None:
+        disparities = disparity_range(focal, baseline, near_m, params, rect_l.shape[1])
+    block = params.block_size | 1
+    matcher = cv2.StereoSGBM_create(minDisparity=0, numDisparities=disparities, blockSize=block,
+                                    P1=8 * 3 * block ** 2, P2=32 * 3 * block ** 2, disp12MaxDiff=1,
+                                    uniquenessRatio=params.uniqueness, speckleWindowSize=100, speckleRange=2,
+                                    mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)
+    disparity = matcher.compute(rect_l, rect_r).astype(np.float32) / 16.0
+    valid = disparity > 0.5
+    depth = np.zeros_like(disparity)
+    depth[valid] = focal * baseline / disparity[valid]
+    depth[(depth < params.min_depth_m) | (depth > params.max_depth_m)] = 0
+    return depth
+
+
+def sparse_agreement(depth: np.ndarray, u: np.ndarray, v: np.ndarray, z_sparse: np.ndarray,
+                     params: StereoParams) -> tuple[float, float, int] | None:
+    """(share within check_tolerance, median relative error, points judged) of the sparse points at
+    pixels (u, v) with depths z_sparse against ``depth``; None with fewer than min_checks judged."""
+    measured = depth[v, u]
+    judged = measured > 0
+    if judged.sum() < params.min_checks:
+        return None
+    relative = np.abs(measured[judged] - z_sparse[judged]) / z_sparse[judged]
+    return float(np.mean(relative < params.check_tolerance)), float(np.median(relative)), int(judged.sum())
+
+
 def pair_depth(left: CameraView, right: CameraView, views_dir: Path, sparse: np.ndarray,
                params: StereoParams) -> RectifiedDepth | None:
     """SGBM depth of one pair in the left rectified camera, or None when rejected (sparse check)."""
@@ -140,31 +179,15 @@ def pair_depth(left: CameraView, right: CameraView, views_dir: Path, sparse: np.
     extrinsic = np.eye(4)
     extrinsic[:3, :3] = rect
     extrinsic[:3, 3] = -rect @ left.centre
-    width, height = left.width, left.height
-    u, v, z_sparse = sparse_in_view(sparse, extrinsic, K, width, height)
+    u, v, z_sparse = sparse_in_view(sparse, extrinsic, K, left.width, left.height)
     if len(z_sparse) < params.min_checks:
         return None
-    near = max(params.min_depth_m, float(np.percentile(z_sparse, 2)) * 0.7)
-    disparities = int(np.ceil(min(focal * baseline / near, params.max_disparities, width / 2) / 16.0)) * 16
-    block = params.block_size | 1
-    matcher = cv2.StereoSGBM_create(minDisparity=0, numDisparities=max(16, disparities), blockSize=block,
-                                    P1=8 * 3 * block ** 2, P2=32 * 3 * block ** 2, disp12MaxDiff=1,
-                                    uniquenessRatio=params.uniqueness, speckleWindowSize=100, speckleRange=2,
-                                    mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)
-    disparity = matcher.compute(rect_l, rect_r).astype(np.float32) / 16.0
-    valid = disparity > 0.5
-    depth = np.zeros_like(disparity)
-    depth[valid] = focal * baseline / disparity[valid]
-    depth[(depth < params.min_depth_m) | (depth > params.max_depth_m)] = 0
-    measured = depth[v, u]
-    judged = measured > 0
-    if judged.sum() < params.min_checks:
+    depth = sgbm_depth(rect_l, rect_r, focal, baseline, float(np.percentile(z_sparse, 2)) * 0.7, params)
+    judged = sparse_agreement(depth, u, v, z_sparse, params)
+    if judged is None:
         return None
-    relative = np.abs(measured[judged] - z_sparse[judged]) / z_sparse[judged]
-    agree = float(np.mean(relative < params.check_tolerance))
-    result = RectifiedDepth(depth, cv2.cvtColor(rect_l, cv2.COLOR_BGR2RGB), K, extrinsic, (left.name, right.name),
-                            agree, float(np.median(relative)), int(judged.sum()))
-    return result
+    return RectifiedDepth(depth, cv2.cvtColor(rect_l, cv2.COLOR_BGR2RGB), K, extrinsic, (left.name, right.name),
+                          *judged)
 
 
 def backproject(result: RectifiedDepth, stride: int) -> tuple[np.ndarray, np.ndarray]:
