@@ -8,10 +8,24 @@ import numpy as np
 import pytest
 
 from roomflow.solve.annex20 import Annex20Params, MESHES, block_mesh_dict
-from roomflow.solve.annex20_reference import measured_profile_x1
+from roomflow.solve.annex20_reference import measured_profile, measured_stations
 from roomflow.solve.validate_annex20 import Annex20Summary, validate_annex20
 
-COARSE_RMSE_BOUND = 0.065  # measured here: 0.0608 on the coarse mesh (medium 0.0600, fine 0.0605)
+#: RMSE against the LDA profiles, measured here on the coarse mesh: x/H = 1 0.0533, x/H = 2 0.0547
+COARSE_RMSE_BOUND = {"x1.0": 0.058, "x2.0": 0.06}
+
+
+def test_measured_profiles_at_both_stations_are_floor_up():
+    """The LDA sheet measures y down from the ceiling; ours is from the floor: the wall jet is at the top,
+    the return flow along the floor, and 2D continuity holds (net flow through a section ~ U_in h)."""
+    assert measured_stations() == (1.0, 2.0)
+    for station in (1.0, 2.0):
+        y, u = measured_profile(station)
+        assert np.all(np.diff(y) > 0) and 0 < y[0] < 0.05 and 0.95 < y[-1] < 1
+        assert y[np.argmax(u)] > 0.9 and u.max() > 0.6 and np.interp(0.05, y, u) < -0.09
+        assert abs(np.trapezoid(u, y)) < 0.1
+    with pytest.raises(KeyError, match="x/H = 3"):
+        measured_profile(3.0)
 
 
 def test_inlet_turbulence_from_intensity_and_length_scale():
@@ -45,12 +59,14 @@ def test_coarse_annex20_profile_and_outputs(tmp_path):
     assert u.max() < 1.0 and y[np.argmax(u)] > 0.9
     # continuity in 2D: the net flow through the section is the slot's, U_in h
     assert np.trapezoid(u, y) == pytest.approx(0.056, rel=0.05)
-    assert run.rmse_x1 < COARSE_RMSE_BOUND
-    my, mu = measured_profile_x1()
-    assert run.rmse_x1 == pytest.approx(np.sqrt(np.mean((np.interp(my, y, u) - mu) ** 2)), rel=1e-3)
     station2 = np.loadtxt(tmp_path / "profile_coarse_x2.0.csv", delimiter=",", skiprows=1)
     assert np.interp(0.95, station2[:, 0], station2[:, 1]) > 0.3  # the jet still on the ceiling at x/H = 2
+    for tag, (py, pu) in {"x1.0": (y, u), "x2.0": (station2[:, 0], station2[:, 1])}.items():
+        my, mu = measured_profile(float(tag[1:]))
+        assert run.rmse[tag] == pytest.approx(np.sqrt(np.mean((np.interp(my, py, pu) - mu) ** 2)), rel=1e-3)
+        assert run.rmse[tag] < COARSE_RMSE_BOUND[tag]
+    assert summary.meets_target == (max(run.rmse.values()) <= 0.05)
     for name in ("annex20_x1.0.png", "annex20_x2.0.png"):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
     saved = Annex20Summary.model_validate(json.loads((tmp_path / "summary.json").read_text()))
-    assert saved.meshes[0].rmse_x1 == run.rmse_x1 and "RMSE" in (tmp_path / "summary.html").read_text()
+    assert saved.meshes[0].rmse == run.rmse and "RMSE" in (tmp_path / "summary.html").read_text()

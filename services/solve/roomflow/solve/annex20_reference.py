@@ -1,42 +1,36 @@
-"""Measured IEA Annex 20 profile (reference data, not code).
+"""Measured IEA Annex 20 profiles (reference data, not code): U_x / U_in against y / H at x / H = 1 and 2.
 
-Source: Nielsen, P.V. (1990), "Specification of a two-dimensional test case", IEA Annex 20,
-Research Item 1.45, Aalborg University: U_x / U_in against y / H at x / H = 1.0, digitized
-from the published figure (approximate). Copied from the project's
-../shared/data/annex20/profile_x1.0.csv (columns swapped here to y_over_h, ux_over_uin).
+The numbers are in ``annex20_lda.csv`` beside this module: the laser-Doppler measurements of Aalborg
+University's 2D benchmark spreadsheet (Petersen and Nielsen; the case of Nielsen 1990), y from the
+floor. The digitised figure of Nielsen (1990) in ../shared/data/annex20/profile_x1.0.csv agrees with
+the LDA profile at x / H = 1 within 0.025 RMS (U_x / U_in).
 """
 
 from __future__ import annotations
 
+from functools import cache
+from pathlib import Path
+
 import numpy as np
 
-#: (y / H, U_x / U_in) at x / H = 1.0, from the ceiling down
-MEASURED_X1: tuple[tuple[float, float], ...] = (
-    (0.957, 0.822),
-    (0.942, 0.775),
-    (0.924, 0.713),
-    (0.906, 0.625),
-    (0.885, 0.502),
-    (0.849, 0.342),
-    (0.813, 0.251),
-    (0.777, 0.164),
-    (0.637, 0.073),
-    (0.572, 0.044),
-    (0.493, -0.036),
-    (0.414, -0.073),
-    (0.345, -0.098),
-    (0.281, -0.116),
-    (0.201, -0.127),
-    (0.169, -0.131),
-    (0.137, -0.131),
-    (0.101, -0.131),
-    (0.065, -0.127),
-    (0.032, -0.116),
-    (0.007, -0.109),
-)
+LDA_CSV = Path(__file__).with_name("annex20_lda.csv")
 
 
-def measured_profile_x1() -> tuple[np.ndarray, np.ndarray]:
-    """(y_over_h, ux_over_uin) arrays of the measured profile at x / H = 1.0, y ascending."""
-    table = np.array(sorted(MEASURED_X1))
-    return table[:, 0], table[:, 1]
+@cache
+def _table() -> np.ndarray:
+    """Rows (x / H, y / H from the floor, mean U_x / U_in, RMS U_x' / U_in)."""
+    return np.loadtxt(LDA_CSV, delimiter=",", comments="#", skiprows=6)
+
+
+def measured_stations() -> tuple[float, ...]:
+    """The x / H of the measured profiles."""
+    return tuple(float(x) for x in np.unique(_table()[:, 0]))
+
+
+def measured_profile(station: float) -> tuple[np.ndarray, np.ndarray]:
+    """(y_over_h ascending, mean ux_over_uin) of the measured profile at x / H = ``station``."""
+    rows = _table()[np.isclose(_table()[:, 0], station)]
+    if not len(rows):
+        raise KeyError(f"no measured Annex 20 profile at x/H = {station} (measured: {measured_stations()})")
+    rows = rows[np.argsort(rows[:, 1])]
+    return rows[:, 1].copy(), rows[:, 2].copy()

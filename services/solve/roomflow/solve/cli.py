@@ -18,12 +18,15 @@ def cmd_annex20(args: argparse.Namespace) -> int:
     meshes = list(MESH_NAMES) if args.mesh == "all" else [args.mesh]
     summary = validate_annex20(Path(args.out), meshes, params, progress=Progress("annex20"))
     print(f"IEA Annex 20, {params.turbulence_model}, Re {params.reynolds:.0f} -> {args.out}")
-    print(f"{'mesh':8} {'cells':>7} {'iters':>6} {'conv':>5} {'RMSE x/H=1':>11} {'y+max':>6} {'solve s':>8}")
+    stations = list(summary.meshes[0].rmse) if summary.meshes else []
+    print(f"{'mesh':8} {'cells':>7} {'iters':>6} {'conv':>5} "
+          + " ".join(f"{'RMSE ' + s:>11}" for s in stations) + f" {'y+max':>6} {'solve s':>8}")
     for mesh in summary.meshes:
         y_plus = "-" if mesh.max_wall_y_plus is None else f"{mesh.max_wall_y_plus:.1f}"
         print(f"{mesh.mesh:8} {mesh.cells:7d} {mesh.iterations:6d} {'yes' if mesh.converged else 'NO':>5} "
-              f"{mesh.rmse_x1:11.4f} {y_plus:>6} {mesh.wall_seconds['simpleFoam']:8.1f}")
-    print(f"target RMSE <= {summary.rmse_target}: {'met' if summary.meets_target else 'NOT met'} on the finest mesh run")
+              + " ".join(f"{mesh.rmse[s]:11.4f}" for s in stations) + f" {y_plus:>6} {mesh.wall_seconds['simpleFoam']:8.1f}")
+    print(f"target RMSE <= {summary.rmse_target} at {' and '.join(stations)} (x/H): "
+          f"{'met' if summary.meets_target else 'NOT met'} on the finest mesh run")
     return 0
 
 
