@@ -75,3 +75,20 @@ def test_a_gci_param_reaches_the_headline(tmp_path):
     assert report.configurations["empty"].gci_t50 == 0.031
     grid = {m.name: m for m in headlines(report)[0].marks}["GCI"]
     assert grid.ok is True and grid.text == "GCI on t50 3.1 %"
+
+
+def test_a_time_averaged_solve_is_marked_as_such_not_converged(tmp_path):
+    folder = write_results_folder(tmp_path / "chairs", configuration="chairs", supply_flow_m3s=0.2, end_time_s=1500.0,
+                                  flux_from_zero=True)
+    info = json.loads((folder / "case_info.json").read_text())
+    info["convergence"] = dict(RECORD, converged=False, iterations=1000, status="time-averaged", averaged_iterations=300,
+                               average_monitor_change={"m1": 0.04}, average_monitor_change_limit=0.1,
+                               reason="time-averaged over iterations 701-1000 (300): ...")
+    (folder / "case_info.json").write_text(json.dumps(info))
+    run = configuration_metrics(load_results(folder, "results:chairs"))
+    assert any(w.startswith("TIME-AVERAGED") for w in run.warnings)
+    assert not any(w.startswith("NOT CONVERGED") for w in run.warnings)
+    report = MetricsReport(tail_method="x", baseline_configuration="chairs", configurations={"chairs": run},
+                           what_if=what_if_table({"chairs": run}, "chairs"), mass_balance_ok=True)
+    mark = {m.name: m for m in headlines(report)[0].marks}["converged"]
+    assert mark.ok is True and "time-averaged over 300 iterations" in mark.text and "4 %" in mark.text

@@ -56,3 +56,20 @@ def test_simple_stops_on_convergence_before_the_cap_and_records_it(solved):
     times = [float(p.name) for p in (root / "work/steady").iterdir() if p.name.replace(".", "").isdigit()]
     assert max(times) == record.iterations
     assert json.loads((root / "results/case_info.json").read_text())["simple_iterations"] == record.iterations
+
+
+def test_an_unconverged_run_uses_the_mean_fields_of_its_last_iterations(solved, tmp_path):
+    """Tolerances nothing meets: SIMPLE runs to the cap, fieldAverage's means of the last 60
+    iterations replace the last iterate (phi too: the scalar's mass balance still closes)."""
+    _, _, root = solved
+    params = SolveParams(iterations=150, scalar_end_time_s=20.0, age_field=False,
+                         convergence={"tolerance": 1e-12, "pressure_tolerance": 1e-12, "average_window": 60})
+    case_info = solve_case(root / "case", params, tmp_path / "work", tmp_path / "results")
+    record = case_info["convergence"]
+    assert record["status"] == "time-averaged" and record["averaged_iterations"] == 60, record["reason"]
+    assert not record["converged"] and "iterations 91-150" in record["reason"]
+    assert record["average_monitor_change"]["m1"] <= 0.1
+    assert not list((tmp_path / "work/steady/150").glob("*Mean"))
+    metrics = configuration_metrics(load_results(tmp_path / "results", "results:occupants"))
+    assert metrics.convergence.verdict == "time-averaged" and metrics.mass_balance.closes
+    assert any(w.startswith("TIME-AVERAGED") for w in metrics.warnings)

@@ -144,6 +144,22 @@ class PatchGroups(BaseModel):
     empty: list[str] = Field(default_factory=list)
 
 
+class SteadyNumerics(BaseModel):
+    """Discretisation and solver choices of the steady solve that do not change its converged
+    answer's physics but decide whether (and how fast) SIMPLE gets there. The defaults are
+    METHOD.md's (PCG, unlimited linearUpwind, no non-orthogonal correction)."""
+
+    pressure_solver: Literal["PCG", "GAMG"] = Field(
+        default="PCG", description="p solver: PCG+DIC (METHOD.md) or GAMG (GaussSeidel smoother; same tolerances)")
+    velocity_gradient_limiter: float | None = Field(
+        default=None, ge=0, le=1, description="cellLimited coefficient of grad(U) inside linearUpwind "
+                                              "(1: bounded by the neighbours; None: METHOD.md's unlimited Gauss linear)")
+    non_orthogonal_correctors: int = Field(default=0, ge=0, le=5, description="nNonOrthogonalCorrectors")
+    laplacian_limiter: float = Field(
+        default=1.0, ge=0, le=1, description="limited corrected coefficient of the laplacian/snGrad schemes "
+                                             "(1: Gauss linear corrected; 0.5 is common on snapped meshes)")
+
+
 class PhysicsParams(BaseModel):
     """Steady RANS set-up (METHOD.md step 15)."""
 
@@ -153,6 +169,8 @@ class PhysicsParams(BaseModel):
     relaxation: float = Field(default=0.7, gt=0, le=1, description="equation relaxation for U, k, epsilon/omega")
     initial_k: float = Field(default=0.015, gt=0, description="initial k everywhere, m^2/s^2")
     initial_epsilon: float = Field(default=0.004, gt=0, description="initial epsilon everywhere, m^2/s^3")
+    numerics: SteadyNumerics = Field(default_factory=SteadyNumerics,
+                                     description="pressure solver, gradient limiter, non-orthogonal correction")
 
 
 def turbulence_fields(model: str) -> list[str]:
@@ -258,19 +276,28 @@ def write_fields(time_dir: Path, fields: Mapping[str, tuple[str, str, dict[str, 
                         foam_class=foam_class, location=Path(time_dir).name)
 
 
-def steady_fv_schemes(model: str = "kEpsilon") -> dict[str, Any]:
+def steady_fv_schemes(model: str = "kEpsilon", numerics: SteadyNumerics | None = None) -> dict[str, Any]:
     """Steady schemes: Gauss linear gradients, bounded linearUpwind for U, bounded upwind for the
-    turbulence fields, Gauss linear corrected laplacians (METHOD.md 16)."""
-    div = {"default": "none", "div(phi,U)": "bounded Gauss linearUpwind grad(U)",
+    turbulence fields, Gauss linear corrected laplacians (METHOD.md 16). ``numerics`` may limit the
+    gradient linearUpwind extrapolates with (``cellLimited Gauss linear c``, a named scheme
+    ``limitedU``) and the non-orthogonal correction (``limited corrected c``)."""
+    numerics = numerics or SteadyNumerics()
+    grads: dict[str, Any] = {"default": "Gauss linear"}
+    upwind_gradient = "grad(U)"
+    if numerics.velocity_gradient_limiter is not None:
+        grads["limitedU"] = f"cellLimited Gauss linear {numerics.velocity_gradient_limiter!r}"
+        upwind_gradient = "limitedU"
+    div = {"default": "none", "div(phi,U)": f"bounded Gauss linearUpwind {upwind_gradient}",
            **{f"div(phi,{name})": "bounded Gauss upwind" for name in turbulence_fields(model)},
            "div((nuEff*dev2(T(grad(U)))))": "Gauss linear"}
+    correction = "corrected" if numerics.laplacian_limiter >= 1 else f"limited corrected {numerics.laplacian_limiter!r}"
     return {
         "ddtSchemes": {"default": "steadyState"},
-        "gradSchemes": {"default": "Gauss linear"},
+        "gradSchemes": grads,
         "divSchemes": div,
-        "laplacianSchemes": {"default": "Gauss linear corrected"},
+        "laplacianSchemes": {"default": f"Gauss linear {correction}"},
         "interpolationSchemes": {"default": "linear"},
-        "snGradSchemes": {"default": "corrected"},
+        "snGradSchemes": {"default": correction},
         "wallDist": {"method": "meshWave"},
     }
 
@@ -284,13 +311,25 @@ def _momentum_solvers(final: bool = False) -> dict[str, Any]:
     }
 
 
-def steady_fv_solution(model: str = "kEpsilon", relaxation: float = 0.7) -> dict[str, Any]:
+def pressure_solver(numerics: SteadyNumerics | None = None, tolerance: float = 1e-6, rel_tol: float = 0.01
+                    ) -> dict[str, Any]:
+    """The p (or p_rgh) solver entry: METHOD.md's PCG+DIC, or GAMG with the same tolerances."""
+    if numerics is not None and numerics.pressure_solver == "GAMG":
+        return {"solver": "GAMG", "smoother": "GaussSeidel", "tolerance": tolerance, "relTol": rel_tol}
+    return {"solver": "PCG", "preconditioner": "DIC", "tolerance": tolerance, "relTol": rel_tol}
+
+
+def steady_fv_solution(model: str = "kEpsilon", relaxation: float = 0.7,
+                       numerics: SteadyNumerics | None = None) -> dict[str, Any]:
     """SIMPLEC (consistent yes) with METHOD.md's solvers; relaxation only for the named equations
     (U and the turbulence fields; no regex that could catch another field)."""
     equations = {"U": relaxation, **{name: relaxation for name in turbulence_fields(model)}}
+    solvers = _momentum_solvers()
+    solvers["p"] = pressure_solver(numerics)
+    correctors = numerics.non_orthogonal_correctors if numerics is not None else 0
     return {
-        "solvers": _momentum_solvers(),
-        "SIMPLE": {"nNonOrthogonalCorrectors": 0, "consistent": "yes", "residualControl": {}},
+        "solvers": solvers,
+        "SIMPLE": {"nNonOrthogonalCorrectors": correctors, "consistent": "yes", "residualControl": {}},
         "relaxationFactors": {"equations": equations},
     }
 
@@ -381,6 +420,15 @@ def patch_flux_function(patch: str, field_name: str | None = "C") -> dict[str, A
     return entries
 
 
+def field_average_function(fields: Sequence[str], time_start: float) -> dict[str, Any]:
+    """fieldAverage: the mean of ``fields`` (vol or surface, e.g. ``phi``) over the steps after
+    ``time_start`` (SIMPLE iterations in a steady run), written as ``<field>Mean`` at write time."""
+    entry = {"mean": "on", "prime2Mean": "off", "base": "iteration"}
+    return {"type": "fieldAverage", "libs": '("libfieldFunctionObjects.so")', "writeControl": "writeTime",
+            "timeStart": float(time_start), "restartOnRestart": "false",
+            "fields": [{"__name__": name, **entry} for name in fields]}
+
+
 def scalar_transport_function(field_name: str = "C", schmidt_turbulent: float = 0.7) -> dict[str, Any]:
     """scalarTransport: C with diffusivity alphaD * nu + alphaDt * nut; with nu = D = 1.5e-5 m^2/s,
     alphaD = 1 gives D and alphaDt = 1 / Sc_t gives nu_t / Sc_t (METHOD.md 15)."""
@@ -398,8 +446,8 @@ def write_steady_case(case_dir: Path, groups: PatchGroups, physics: PhysicsParam
     model = physics.turbulence_model
     write_foam_file(case_dir / "system/controlDict",
                     control_dict("simpleFoam", physics.iterations, 1, physics.iterations, functions))
-    write_foam_file(case_dir / "system/fvSchemes", steady_fv_schemes(model))
-    write_foam_file(case_dir / "system/fvSolution", steady_fv_solution(model, physics.relaxation))
+    write_foam_file(case_dir / "system/fvSchemes", steady_fv_schemes(model, physics.numerics))
+    write_foam_file(case_dir / "system/fvSolution", steady_fv_solution(model, physics.relaxation, physics.numerics))
     write_foam_file(case_dir / "constant/turbulenceProperties", turbulence_properties(model))
     write_foam_file(case_dir / "constant/transportProperties", transport_properties(physics.nu))
     if ranks > 1:

@@ -75,6 +75,12 @@ def _marks(run: ConfigurationMetrics) -> list[Mark]:
         converged = Mark(name="converged", ok=None, text="no convergence record")
     elif record.converged:
         converged = Mark(name="converged", ok=True, text=f"converged in {record.iterations} iterations")
+    elif record.verdict == "time-averaged":
+        held = max(record.average_monitor_change.values(), default=0.0)
+        converged = Mark(name="converged", ok=True, text=(
+            f"time-averaged over {record.averaged_iterations} iterations (steady SIMPLE did not settle; the mean "
+            f"monitor speed of the window's halves agree within {100 * held:.2g} %, limit "
+            f"{100 * (record.average_monitor_change_limit or 0):g} %)"))
     else:
         converged = Mark(name="converged", ok=False, text=f"NOT CONVERGED ({record.reason})")
     if run.flow_ok is None:

@@ -139,7 +139,9 @@ def configuration_metrics(results: SolveResults, *, closure_tolerance: float = 0
     if energy.get("closure_error") is not None and abs(energy["closure_error"]) > 0.02:
         warnings.append(f"ENERGY BALANCE: {energy['heat_in_w']:.3g} W in, {energy['enthalpy_out_w']:.3g} W carried out "
                         f"({100 * energy['closure_error']:+.1f}%, tolerance 2%)")
-    if info.convergence is not None and not info.convergence.converged:
+    if info.convergence is not None and info.convergence.verdict == "time-averaged":
+        warnings.append(f"TIME-AVERAGED (not a converged steady state): {info.convergence.reason}")
+    elif info.convergence is not None and not info.convergence.converged:
         warnings.append(f"NOT CONVERGED: {info.convergence.reason}")
     return ConfigurationMetrics(
         configuration=name, volume_m3=volume, supply_flow_m3s=flow, nominal_time_constant_s=tau_n,

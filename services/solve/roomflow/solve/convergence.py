@@ -17,6 +17,19 @@ here needs both, at the same iteration:
 
 ``iterations`` of the solve params is the cap; a run that reaches it unconverged says which
 test failed, and the report marks it red.
+
+**Time-averaged fallback** (``average_window`` > 0): a flow that has no steady solution on its
+mesh (jets flapping in a furnished room) never passes the tests above; SIMPLE's iterations then
+wander around a mean. The solve averages U, p, phi, nut and the turbulence fields (fieldAverage)
+over the last ``average_window`` iterations before the cap and, when the run reaches the cap
+unconverged, uses those means (the mean of conservative fluxes is conservative, so the scalar run
+keeps its mass balance). It is recorded as ``time-averaged`` (not ``converged``) when the mean is
+stationary: at every monitor, the mean velocity's magnitude |mean U| over the window's first half
+and over its second half differ by at most ``average_monitor_change`` (10 %) of |mean U| over the
+whole window (a split-window stationarity test; a flow still drifting fails it); else ``not
+converged`` (red). 10 % is looser than the steady test's 1 % because the monitor sits in the
+occupied zone's slow air (about 0.05 m/s in the furnished classroom), where the flapping jets'
+excursions are largest relative to the mean.
 """
 
 from __future__ import annotations
@@ -41,6 +54,17 @@ class ConvergenceCriteria(StageParams):
     monitor_change: float = Field(default=0.01, gt=0, description="allowed (max-min)/|U| of monitor speeds over the window")
     monitor_window: int = Field(default=100, ge=1, description="iterations the monitor speeds must hold still")
     speed_floor_m_s: float = Field(default=0.01, gt=0, description="|U| below this counts as this in the relative test, m/s")
+    average_window: int = Field(default=300, ge=0, description="iterations before the cap whose mean fields are used "
+                                                              "when SIMPLE has not converged at the cap (0: off)")
+    average_monitor_change: float = Field(default=0.1, gt=0, description="allowed difference of each monitor's |mean U| "
+                                                                        "over the window's two halves, over |mean U|")
+
+    def average_start(self, cap: int) -> int | None:
+        """The iteration after which fieldAverage starts: ``average_window`` before the cap, at most
+        the cap's second half (the start-up transient is never averaged); None: no averaging."""
+        if not self.enabled or self.average_window <= 0 or cap < 2:
+            return None
+        return cap - min(self.average_window, cap // 2)
 
 
 def _residual_excess(residuals: dict[str, float], criteria: ConvergenceCriteria) -> list[str]:
@@ -60,6 +84,7 @@ class ConvergenceMonitor:
     def __init__(self, criteria: ConvergenceCriteria, probe_file: Path | None, monitors: list[str], cap: int):
         self.criteria, self.probe_file, self.monitors, self.cap = criteria, probe_file, monitors, cap
         self.speeds: deque[np.ndarray] = deque(maxlen=criteria.monitor_window + 1)
+        self.history: list[tuple[float, np.ndarray]] = []  # (iteration, monitor velocity vectors (n, 3), m/s)
         self._offset = 0
         self._partial = ""
         self.converged_at: int | None = None
@@ -78,9 +103,12 @@ class ConvergenceMonitor:
         for line in lines:
             if not line.strip() or line.lstrip().startswith("#"):
                 continue
-            values = np.array(line.replace("(", " ").replace(")", " ").split()[1:], dtype=float)
+            columns = line.replace("(", " ").replace(")", " ").split()
+            values = np.array(columns[1:], dtype=float)
             if values.size == 3 * len(self.monitors):
-                self.speeds.append(np.linalg.norm(values.reshape(-1, 3), axis=1))
+                vectors = values.reshape(-1, 3)
+                self.speeds.append(np.linalg.norm(vectors, axis=1))
+                self.history.append((float(columns[0]), vectors))
 
     def monitor_changes(self) -> dict[str, float] | None:
         """(max - min) / max(|U|, floor) per monitor over the window; None until the window is full."""
@@ -90,6 +118,17 @@ class ConvergenceMonitor:
         scale = np.maximum(window[-1], self.criteria.speed_floor_m_s)
         change = (window.max(axis=0) - window.min(axis=0)) / scale
         return dict(zip(self.monitors, change.tolist()))
+
+    def average_changes(self, start: int) -> dict[str, float] | None:
+        """Per monitor: | |mean U| over the first half - |mean U| over the second half | of the
+        iterations after ``start``, over max(|mean U| of all of them, floor); None if < 2 samples."""
+        vectors = np.array([v for t, v in self.history if t > start])
+        if len(vectors) < 2 or not self.monitors:
+            return None
+        half = len(vectors) // 2
+        first, second = (np.linalg.norm(part.mean(axis=0), axis=1) for part in (vectors[:half], vectors[half:]))
+        scale = np.maximum(np.linalg.norm(vectors.mean(axis=0), axis=1), self.criteria.speed_floor_m_s)
+        return dict(zip(self.monitors, (np.abs(first - second) / scale).tolist()))
 
     def __call__(self, log: FoamLog) -> str | None:
         self._read_probes()
@@ -107,14 +146,20 @@ class ConvergenceMonitor:
         self.converged_at = iteration
         return f"converged at iteration {iteration}"
 
+    def uses_average(self, log: FoamLog) -> bool:
+        """True when the run ended unconverged past the averaging start: its mean fields are used."""
+        start = self.criteria.average_start(self.cap)
+        return self.converged_at is None and start is not None and len(log.residuals) > start
+
     def record(self, log: FoamLog) -> ConvergenceRecord:
-        """The convergence record of the finished run."""
+        """The convergence record of the finished run (time-averaged when :meth:`uses_average`)."""
         self._read_probes()
         final = log.final_residuals
         changes = self.monitor_changes() if self.monitors else {}
         if changes is not None:
             self.last_change = changes
         converged = self.converged_at is not None
+        averaged, average_changes = 0, {}
         if converged:
             reason = f"residuals and monitor speeds settled at iteration {self.converged_at}"
         else:
@@ -127,8 +172,23 @@ class ConvergenceMonitor:
             what = "stop test disabled" if not self.criteria.enabled else f"iteration cap {self.cap} reached"
             reason = f"{what}: " + ("; ".join(problems) or "criteria met only at the cap")
             converged = self.criteria.enabled and not problems
+        status = "converged" if converged else "not converged"
+        if not converged and self.uses_average(log):
+            start = self.criteria.average_start(self.cap)
+            averaged = len(log.residuals) - start
+            average_changes = self.average_changes(start) or {}
+            limit = self.criteria.average_monitor_change
+            moving = {m: v for m, v in average_changes.items() if v > limit}
+            settled = bool(average_changes) and not moving or not self.monitors
+            status = "time-averaged" if settled else "not converged"
+            held = ", ".join(f"{m} {100 * v:.2g}%" for m, v in average_changes.items())
+            reason = (f"time-averaged over iterations {start + 1}-{start + averaged} ({averaged}): steady SIMPLE did not "
+                      f"settle ({reason}); |mean U| at the monitors over the two halves of the window differ by "
+                      f"{held or 'n/a'} (limit {100 * limit:g}%)" + ("" if settled else ": the average has not settled"))
         return ConvergenceRecord(
             converged=converged, iterations=len(log.residuals), iteration_cap=self.cap, reason=reason,
             final_residuals=final, tolerance=self.criteria.tolerance,
             pressure_tolerance=self.criteria.pressure_tolerance, monitor_change=self.last_change,
-            monitor_change_limit=self.criteria.monitor_change, monitor_window=self.criteria.monitor_window)
+            monitor_change_limit=self.criteria.monitor_change, monitor_window=self.criteria.monitor_window,
+            status=status, averaged_iterations=averaged, average_monitor_change=average_changes,
+            average_monitor_change_limit=self.criteria.average_monitor_change if averaged else None)

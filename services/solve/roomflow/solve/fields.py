@@ -73,3 +73,33 @@ def function_object_header(case_dir: Path, name: str, file_name: str, key: str) 
             if label.strip() == key:
                 return value.strip()
     return None
+
+
+def use_mean_fields(time_dir: Path, names: list[str]) -> list[str]:
+    """Replace each field ``name`` in ``time_dir`` by the ``nameMean`` fieldAverage wrote there.
+
+    Vol fields keep their own boundary conditions (a mean field's patches are all ``calculated``)
+    and take the mean's internalField; ``phi`` (a surface field: patch values are the fluxes) is
+    taken whole. The ``*Mean`` files are removed. Returns the names replaced."""
+    time_dir = Path(time_dir)
+    replaced = []
+    for name in names:
+        mean, own = time_dir / f"{name}Mean", time_dir / name
+        if not mean.exists() or not own.exists():
+            continue
+        text = mean.read_text()
+        if name == "phi":
+            own.write_text(re.sub(rf"(object\s+){name}Mean;", rf"\g<1>{name};", text, count=1))
+        else:
+            internal = _INTERNAL.search(text)
+            target = own.read_text()
+            slot = _INTERNAL.search(target)
+            if internal is None or slot is None:
+                raise ValueError(f"{mean} or {own}: no internalField")
+            own.write_text(target[: slot.start()] + internal.group(0) + target[slot.end():])
+        mean.unlink()
+        replaced.append(name)
+    return replaced
+
+
+_INTERNAL = re.compile(r"^internalField\s[^;]*;", re.M)  # list data has no ';' inside

@@ -31,10 +31,11 @@ from roomflow.core.progress import Progress
 from roomflow.solve.convergence import ConvergenceCriteria, ConvergenceMonitor
 from roomflow.solve.thermal import APPLICATION as THERMAL_APPLICATION
 from roomflow.solve.thermal import ThermalParams, energy_balance, prepare_thermal
-from roomflow.solve.fields import function_object_header, function_object_table, read_internal_field
-from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams, TurbulenceModel, patch_flux_function,
-                                 probes_function, run_foam_app, turbulence_fields, volume_average_function,
-                                 write_age_case, write_scalar_case, write_steady_case)
+from roomflow.solve.fields import function_object_header, function_object_table, read_internal_field, use_mean_fields
+from roomflow.core.foam import (FoamLog, InletPatch, PatchGroups, PhysicsParams, SteadyNumerics, TurbulenceModel,
+                                 field_average_function, patch_flux_function, probes_function, run_foam_app,
+                                 turbulence_fields, volume_average_function, write_age_case, write_scalar_case,
+                                 write_steady_case)
 
 log = logging.getLogger("roomflow.solve.solve_case")
 
@@ -45,7 +46,13 @@ class SolveParams(StageParams):
     iterations: int = Field(default=1000, ge=1, description="SIMPLE iteration cap (the solve stops earlier once "
                                                             "converged; see convergence)")
     convergence: ConvergenceCriteria = Field(default_factory=ConvergenceCriteria,
-                                             description="residual and monitor-speed stop test")
+                                             description="residual and monitor-speed stop test, time-averaged fallback")
+    relaxation: float = Field(default=0.9, gt=0, le=1, description=(
+        "SIMPLEC equation relaxation of U, k, epsilon/omega (METHOD.md: 0.7; 0.9 is OpenFOAM's SIMPLEC setting and "
+        "reaches the same converged field in about a third of the iterations)"))
+    numerics: SteadyNumerics = Field(default_factory=SteadyNumerics,
+                                     description="p solver, grad(U) limiter, non-orthogonal correction of the steady solve "
+                                                 "(defaults: METHOD.md's)")
     thermal: ThermalParams = Field(default_factory=ThermalParams,
                                    description="buoyant solve with occupant heat and a supply temperature")
     supply_bc: Literal["flow", "velocity"] = Field(
@@ -256,13 +263,20 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     started = time.perf_counter()
     copy_writable(case_dir / "constant", steady / "constant")
     copy_writable(case_dir / "system", steady / "system")
-    physics = PhysicsParams(turbulence_model=params.turbulence_model, nu=params.nu, iterations=params.iterations)
+    physics = PhysicsParams(turbulence_model=params.turbulence_model, nu=params.nu, iterations=params.iterations,
+                            relaxation=params.relaxation, numerics=params.numerics)
     flows = {f"flow_{p.id}": patch_flux_function(p.id, None) for p in info.patches}
     monitor_names = list(info.monitors)
     if monitor_names:
         flows["monitor_U"] = probes_function(list(info.monitors.values()), ("U",))
+    thermal = params.thermal.enabled or info.thermal  # the run's --thermal, or the scene's flag on this configuration
+    averaged_fields = ["U", "p", "phi", "nut", *turbulence_fields(params.turbulence_model)] + \
+        (["p_rgh", "T", "alphat"] if thermal else [])
+    average_start = params.convergence.average_start(params.iterations)
+    if average_start is not None:
+        flows["mean_fields"] = field_average_function(averaged_fields, average_start)
     sources = None
-    if params.thermal.enabled or info.thermal:  # the run's --thermal, or the scene's flag on this configuration
+    if thermal:
         sources = prepare_thermal(steady, info, groups, physics, params.thermal, flows, logs, params.ranks)
     else:
         write_steady_case(steady, groups, physics, flows, ranks=params.ranks)
@@ -274,11 +288,15 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     simple_log = _run(application, steady, logs, params.ranks, progress, params.iterations, (0.0, 0.6),
                       stop_when=monitor)
     convergence = monitor.record(simple_log)
-    if not convergence.converged:
-        log.warning("%s: SIMPLE not converged: %s", info.configuration, convergence.reason)
+    if convergence.verdict != "converged":
+        log.warning("%s: SIMPLE %s: %s", info.configuration, convergence.verdict, convergence.reason)
     if params.ranks > 1:
         run_foam_app("reconstructPar", steady, ["-latestTime"], log_path=logs / "log.reconstructPar")
     steady_time = _latest_time(steady)
+    if monitor.uses_average(simple_log):  # the mean fields stand in for the last iterate from here on
+        use_mean_fields(steady / steady_time, averaged_fields)
+    for leftover in (steady / steady_time).glob("*Mean"):
+        leftover.unlink()
     energy = energy_balance(steady, info, sources, params.thermal) if sources is not None else None
     supply_flow = sum(abs(_last_flow(steady, p.id)) for p in info.patches if p.group == "inlet")
     outlet_flow = {p.id: _last_flow(steady, p.id) for p in info.patches if p.group == "outlet"}

@@ -7,6 +7,8 @@ figure cannot be formed from the data given (e.g. no decay left to extrapolate a
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import BaseModel, Field
 
 METRICS_SCHEMA_VERSION = 1
@@ -45,6 +47,21 @@ class ConvergenceRecord(BaseModel):
         default_factory=dict, description="(max - min) / |U| of each monitor's speed over the last window")
     monitor_change_limit: float
     monitor_window: int = Field(description="iterations of the monitor window")
+    status: Literal["converged", "time-averaged", "not converged"] | None = Field(
+        default=None, description="converged: the residual and monitor tests held; time-averaged: SIMPLE did not "
+                                  "settle, the fields used are the mean over the last averaged_iterations iterations "
+                                  "and their monitor speeds held still (average_monitor_change); None: older record, "
+                                  "read ``converged``")
+    averaged_iterations: int = Field(default=0, description="iterations averaged into the fields used (0: the last one)")
+    average_monitor_change: dict[str, float] = Field(
+        default_factory=dict, description="difference of each monitor's |mean U| over the two halves of the "
+                                          "averaging window, over |mean U| of the whole window")
+    average_monitor_change_limit: float | None = Field(default=None, description="allowed average_monitor_change")
+
+    @property
+    def verdict(self) -> str:
+        """converged | time-averaged | not converged (older records: from ``converged``)."""
+        return self.status or ("converged" if self.converged else "not converged")
 
 
 class VentFlow(BaseModel):
