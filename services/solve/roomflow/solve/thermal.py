@@ -59,8 +59,9 @@ def prepare_thermal(steady: Path, info: CaseInfo, groups: PatchGroups, physics: 
     T-flux function objects of every vent to ``functions``; returns the sources."""
     if info.snapped:
         raise InputError(f"--thermal on configuration {info.configuration!r}: its mesh is snapped to furniture/people; "
-                         "buoyantBoussinesqSimpleFoam diverges there (its face-reconstructed pressure gradient blows up "
-                         "in the snapped cells at chair seats and table legs; simpleFoam's does not)",
+                         "buoyantBoussinesqSimpleFoam diverges there even with gravity off and no heat (it rebuilds U "
+                         "from face fluxes, fvc::reconstruct, which blows up in snapped cells at table tops against "
+                         "walls; simpleFoam with the same SIMPLE settings converges on that mesh)",
                          hint="mesh with snap=false (castellated cells: --param mesh.snap=false / mesh params "
                               "{\"snap\": false}), which the buoyant solve runs on")
     sources = heat_sources(info, params)
