@@ -61,10 +61,12 @@ class FitParams(StageParams):
     undersized_ratio: float = Field(default=0.5, gt=0, lt=1, description="below this x nominal: false positive")
     oversize_ratio: float = Field(default=1.5, gt=1, description=">= this x nominal along an axis: split")
     min_points: int = Field(default=30, ge=1, description="fewer points: false positive")
-    split_rule: dict[str, Literal["kmeans", "top-gaps"]] = Field(default={"chair": "kmeans", "table": "top-gaps"},
-                                                                 description=(
-        "per category, how an oversized fragment is split: kmeans into nominal-size segments, or top-gaps "
-        "only where the top has a gap (tables come 0.7-2 m long; two tables end to end leave a gap)"))
+    split_rule: dict[str, Literal["gaps", "kmeans", "top-gaps"]] = Field(
+        default={"chair": "gaps", "table": "top-gaps"}, description=(
+            "per category, how an oversized fragment is split: gaps where the point density along the row "
+            "shows the gaps between objects (roomflow.fit.rows; kmeans where it is flat), kmeans into "
+            "nominal-pitch segments, or top-gaps only where the top has a gap (tables come 0.7-2 m long; "
+            "two tables end to end leave a gap); each segment is flagged split_gaps or split_pitch"))
     thin_ratio: dict[str, float] = Field(default={"chair": 0.0, "table": 0.3},
                                          description="per category: footprint short side under this x nominal is "
                                                      "no object (0 for chairs: a lone backrest above a table is one)")
@@ -195,7 +197,9 @@ def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, mer
     report.steps[instances.category] = {
         "instances_in": len(instances.fragments), "after_healing": len(healed) + merged_pairs,
         "duplicates_merged": merged_pairs, "undersized_dropped": len(dropped), "flat_dropped": flat,
-        "split_segments": sum("split" in f.flags for f in kept), "objects": len(kept)}
+        "split_segments": sum("split" in f.flags for f in kept),
+        "split_at_gaps": sum("split_gaps" in f.flags for f in kept),
+        "split_by_pitch": sum("split_pitch" in f.flags for f in kept), "objects": len(kept)}
     return kept
 
 

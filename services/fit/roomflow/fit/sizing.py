@@ -2,8 +2,11 @@
 
 Extents are compared yaw-free: the fragment's oriented footprint (long >= short) and height against
 the category's nominal size sorted the same way. An oversized fragment (>= ``oversize_ratio`` x
-nominal along a footprint axis) is split along its long axis into ``k`` single-object segments by
-1-D k-means started from equal bins; each segment is classified again.
+nominal along a footprint axis) is split along its long axis, each segment classified again: chairs
+(``gaps``, roomflow.fit.rows) where the points' density shows the gaps between them, and by the pitch
+(``kmeans``: ``k`` = length / nominal pitch segments by 1-D k-means from equal bins) only where the
+density along the row is flat; tables (``top-gaps``) only where their top has a gap. Each segment is
+flagged with the rule that cut it (``split_gaps`` or ``split_pitch``).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numpy as np
 from scipy.cluster.vq import kmeans2
 
 from roomflow.fit.fragments import Fragment
+from roomflow.fit.rows import split_flags, split_row
 
 
 class SizeClass(StrEnum):
@@ -54,13 +58,17 @@ def classify(fragment: Fragment, nominal: NominalSize, undersized_ratio: float =
     return SizeClass.NORMAL
 
 
+def row_pitch(fragment: Fragment, nominal: NominalSize) -> float:
+    """One object's extent along the fragment's long axis (m): the fragment's short side is one
+    object's depth or width, the other nominal side is the pitch along the row."""
+    footprint = fragment.footprint
+    across_is_long = abs(footprint.short - nominal.long) < abs(footprint.short - nominal.short)
+    return nominal.short if across_is_long else nominal.long
+
+
 def segment_count(fragment: Fragment, nominal: NominalSize) -> int:
     """How many objects lie side by side along the long axis (>= 2 for an oversized fragment)."""
-    footprint = fragment.footprint
-    # the fragment's short side is one object's depth or width; the other one is the pitch along the row
-    across_is_long = abs(footprint.short - nominal.long) < abs(footprint.short - nominal.short)
-    pitch = nominal.short if across_is_long else nominal.long
-    return max(2, int(round(footprint.long / pitch)))
+    return max(2, int(round(fragment.footprint.long / row_pitch(fragment, nominal))))
 
 
 def split_along_long_axis(fragment: Fragment, k: int) -> list[Fragment]:
@@ -79,7 +87,7 @@ def split_along_long_axis(fragment: Fragment, k: int) -> list[Fragment]:
         chosen = labels == label
         if chosen.any():
             segments.append(Fragment(fragment.points[chosen], fragment.colors[chosen],
-                                     list(fragment.instance_ids), sorted(set(fragment.flags) | {"split"})))
+                                     list(fragment.instance_ids), split_flags(fragment.flags, "split_pitch")))
     return segments
 
 
@@ -111,15 +119,16 @@ def split_at_top_gaps(fragment: Fragment, min_gap_m: float = 0.04, bin_m: float 
         return [fragment]
     labels = np.searchsorted(np.asarray(cuts), coordinate)
     return [Fragment(points[labels == k], fragment.colors[labels == k], list(fragment.instance_ids),
-                     sorted(set(fragment.flags) | {"split"})) for k in range(len(cuts) + 1) if (labels == k).any()]
+                     split_flags(fragment.flags, "split_gaps")) for k in range(len(cuts) + 1) if (labels == k).any()]
 
 
 def size_filter(fragments: list[Fragment], nominal: NominalSize, undersized_ratio: float = 0.5,
                 oversize_ratio: float = 1.5, min_points: int = 30, max_depth: int = 3, thin_ratio: float = 0.3,
                 split_rule: str = "kmeans") -> tuple[list[Fragment], list[Fragment]]:
     """(kept single-object fragments, dropped undersized ones); oversized ones are split recursively:
-    ``kmeans`` into the count of nominal objects along the long axis (chairs in a fused row), or
-    ``top-gaps`` only where the top has a gap (tables: a 2 m table is one table, whatever the nominal)."""
+    ``gaps`` where the density along the row shows gaps between objects (chairs in a fused row), else
+    as ``kmeans``; ``kmeans`` into the count of nominal objects along the long axis; ``top-gaps`` only
+    where the top has a gap (tables: a 2 m table is one table, whatever the nominal)."""
     kept: list[Fragment] = []
     dropped: list[Fragment] = []
     pending = [(f, 0) for f in fragments]
@@ -135,7 +144,13 @@ def size_filter(fragments: list[Fragment], nominal: NominalSize, undersized_rati
             else:
                 pending.extend((s, depth + 1) for s in segments)
         elif size_class is SizeClass.OVERSIZED and depth < max_depth:
-            pending.extend((s, depth + 1) for s in split_along_long_axis(fragment, segment_count(fragment, nominal)))
+            segments = split_row(fragment, row_pitch(fragment, nominal)) if split_rule == "gaps" else None
+            if segments is None:  # no gap seen in a row (or asked for): by the pitch
+                segments = split_along_long_axis(fragment, segment_count(fragment, nominal))
+            if len(segments) == 1:  # one object with stray points beside it
+                kept.append(fragment)
+            else:
+                pending.extend((s, depth + 1) for s in segments)
         else:
             kept.append(fragment)
     return kept, dropped

@@ -68,7 +68,7 @@ def write_stls(scene: Scene, folder: Path) -> Path:
     return folder
 
 
-@stage("fit", version="16", params=FitParams,
+@stage("fit", version="17", params=FitParams,
        inputs={"instances": "instance folder: <category>.npz + instances.json",
                "cloud": "the whole levelled dense cloud (room frame, metres), for the shell",
                "capture_meta": "optional capture manifest / metadata (name)"},
@@ -113,6 +113,9 @@ def fit(ctx: StageContext, params: FitParams) -> dict[str, Path]:
     ctx.figures.update({f"count_{k}": v for k, v in summary["counts"].items()})
     ctx.figures["fit_time_s"] = round(report.timings_s["total"], 3)
     ctx.figures["low_confidence"] = sum("low_confidence" in o.flags for o in scene.objects)
+    # which rule cut the objects that came from a split fragment (roomflow.fit.rows)
+    ctx.figures["split_at_gaps"] = sum("split_gaps" in o.flags for o in scene.objects)
+    ctx.figures["split_by_pitch"] = sum("split_pitch" in o.flags for o in scene.objects)
     ctx.figures["warnings"] = len(warnings)
     outputs = {"scene": scene_path, "summary": summary_path}
     if params.write_stl:
