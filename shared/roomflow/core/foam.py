@@ -44,6 +44,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, Field
 
 from roomflow.core.errors import RoomflowError
+from roomflow.core.params import StageParams
 from roomflow.core.progress import Progress
 
 log = logging.getLogger("roomflow.core.foam")
@@ -144,7 +145,7 @@ class PatchGroups(BaseModel):
     empty: list[str] = Field(default_factory=list)
 
 
-class SteadyNumerics(BaseModel):
+class SteadyNumerics(StageParams):
     """Discretisation and solver choices of the steady solve that do not change its converged
     answer's physics but decide whether (and how fast) SIMPLE gets there. The defaults are
     METHOD.md's (PCG, unlimited linearUpwind, no non-orthogonal correction)."""
