@@ -17,7 +17,7 @@ core's ends (the end chair may be seen in part). A span still
 wider than ``max_width_ratio`` chair widths (two chairs with no gap seen between them) is cut at its
 deepest minimum under ``weak_valley_ratio`` if it has one, else into equal pieces by the row's own
 pitch (the median span between its gaps; the chair width where fewer than two are seen). Without a
-gap, a core at most ``max_width_ratio`` chair widths long is one chair (stray points made it look
+gap, a core at most ``one_chair_ratio`` chair widths long is one chair (stray points made it look
 oversized); a longer one is flat evidence: the caller falls back to the pitch rule.
 
 Every segment records the rule that cut it: ``split_gaps`` (both its sides at gaps or the row's ends)
@@ -50,7 +50,8 @@ class RowSplitSettings:
     weak_valley_ratio: float = 0.6
     min_width_ratio: float = 0.7  # cuts at least this x the chair width apart ...
     end_margin_ratio: float = 0.4  # ... and this far inside the core's ends (a chair seen in part)
-    max_width_ratio: float = 1.8  # a span wider than this x the chair width holds two chairs
+    max_width_ratio: float = 1.7  # a span between cuts wider than this x the chair width holds two chairs
+    one_chair_ratio: float = 1.5  # a core without a gap at most this x the chair width long is one chair
     plateau: float = 0.05  # bins within this evidence of a minimum are its valley; the cut goes to its middle
     end_quantile: float = 0.005  # the profile's ends: stray points beyond these quantiles are ignored
 
@@ -194,7 +195,7 @@ def split_row(fragment: Fragment, width_m: float,
     """The fragment cut along its footprint's long axis where the chairs' gaps are (``width_m``: one
     chair's extent along the row, m), each segment flagged ``split`` and ``split_gaps`` or
     ``split_pitch``; ``[fragment]`` when it shows no gap and its core spans at most
-    ``max_width_ratio`` chair widths (one chair with stray points beside it); None when a longer row
+    ``one_chair_ratio`` chair widths (one chair with stray points beside it); None when a longer row
     shows no gap (flat evidence: the caller's pitch rule)."""
     axis = np.asarray(fragment.footprint.long_axis)
     coordinate = fragment.points[:, :2] @ axis
@@ -202,7 +203,7 @@ def split_row(fragment: Fragment, width_m: float,
     row = density_evidence(fragment.points, axis, float(low), float(high), width_m, settings)
     cuts = find_cuts(row, width_m, settings)
     if not cuts:
-        return [fragment] if row.core[1] - row.core[0] <= settings.max_width_ratio * width_m else None
+        return [fragment] if row.core[1] - row.core[0] <= settings.one_chair_ratio * width_m else None
     positions = np.array([c.at_m for c in cuts])
     labels = np.searchsorted(positions, coordinate)
     rules = ["gaps", *[c.rule for c in cuts], "gaps"]  # the row's ends are no guess
