@@ -65,7 +65,16 @@ def measure(preset: str, frames: int, width: int, work: Path, config: str = str(
     table = "\n".join(line for line in table.splitlines() if not line.startswith("report: "))
     return (f"{preset} ({frames} frames, {width} px, {Path(config).name}{' ' + ' '.join(backends) if backends else ''}): fit stage {fit_time}\n"
             f"{table}\nchairs within 10 deg of true yaw: {within:.1f} %; "
-            f"missed {chair['missed'] if chair else []}, spurious {chair['spurious'] if chair else []}")
+            f"missed {chair['missed'] if chair else []}, spurious {chair['spurious'] if chair else []}\n"
+            f"{split_line(out / 'scene.json')}")
+
+
+def split_line(scene_path: Path) -> str:
+    """How the scene's objects from split fragments were cut: at gaps the points show, or by the pitch."""
+    objects = json.loads(scene_path.read_text())["objects"]
+    gaps = sum("split_gaps" in o["flags"] for o in objects)
+    pitch = sum("split_pitch" in o["flags"] for o in objects)
+    return f"objects from split fragments: {gaps} cut at gaps in the points, {pitch} by the nominal pitch"
 
 
 #: figure -> (label, which end is the worst); counts are absolute errors, nan where nothing matched
