@@ -1,6 +1,7 @@
 """ingest -> sfm -> nerf on the synthetic `tiny` capture with real pycolmap and real SGBM, against truth."""
 
 import json
+import re
 from pathlib import Path
 
 import cv2
@@ -59,6 +60,25 @@ def test_oracle_sfm_gives_the_true_cameras(tiny_capture, tmp_path):
     centre = np.asarray(manifest["frames"][2]["centre"])
     view = next(v for v in cameras["views"] if v["frame_index"] == 2)
     np.testing.assert_allclose(-np.asarray(view["rotation"]).T @ view["translation"], centre, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_a_walk_that_breaks_fails_with_the_share_registered_and_what_to_try(tiny_capture, tmp_path):
+    """The last 3 of 6 frames are mirrored (a room SIFT cannot match to the first: the walk breaks
+    there), so at most half the views register: one line with the share, the frames left out and the fix."""
+    folder = tmp_path / "broken"
+    folder.mkdir()
+    for index in range(6):
+        image = cv2.imread(str(tiny_capture / "frames" / f"frame_{index:04d}.jpg"))
+        cv2.imwrite(str(folder / f"f{index}.jpg"), cv2.flip(image, 1) if index >= 3 else image)
+    frames = run_stage("ingest", {"capture": folder}, tmp_path / "ingest", min_relative_sharpness=0)["frames"]
+    with pytest.raises(InputError) as caught:
+        run_stage("sfm", {"frames": frames}, tmp_path / "sfm", rig={"size_px": 256})
+    line = str(caught.value)
+    assert "\n" not in line
+    assert re.match(r"SfM registered (\d+) of 48 views \((\d+)%; at least 98% needed\): frames [0-9, -]+ did not "
+                    r"join the model \(fix: capture more frames per metre of walk", line), line
+    assert int(re.match(r"SfM registered (\d+)", line).group(1)) <= 24
 
 
 def test_textureless_frames_are_an_input_error(tmp_path):

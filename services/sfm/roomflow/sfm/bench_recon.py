@@ -31,7 +31,7 @@ def _run(name: str, inputs: dict, work: Path, **params) -> tuple[dict, float]:
 
 def bench_recon(capture: Path | None = None, preset: str = "classroom-mixed", view_px: int = 800,
                 max_features: int = 4096, overlap: int = 3, work: Path | None = None,
-                synth_frames: int | None = None, synth_width: int = 2048) -> dict:
+                synth_frames: int | None = None, synth_width: int = 2048, pairing: str = "prematch") -> dict:
     """Run ingest -> sfm (colmap) -> nerf (stereo) and return timings (s) and figures."""
     work = Path(work or tempfile.mkdtemp(prefix="bench_recon_"))
     timings: dict[str, float] = {}
@@ -45,8 +45,9 @@ def bench_recon(capture: Path | None = None, preset: str = "classroom-mixed", vi
     frames, timings["ingest"] = _run("ingest", {"capture": capture}, work / "ingest")
     sfm, timings["sfm"] = _run("sfm", {"frames": frames["frames"], "capture": capture}, work / "sfm",
                                rig={"size_px": view_px},
-                               colmap={"max_features": max_features, "sequential_overlap": overlap,
-                                       "quadratic_overlap": False})
+                               colmap={"max_features": max_features, "pairing": pairing,
+                                       **({} if pairing == "prematch" else
+                                          {"sequential_overlap": overlap, "quadratic_overlap": False})})
     nerf, timings["nerf"] = _run("nerf", {"cameras": sfm["cameras"], "views": sfm["views"], "sparse": sfm["sparse"],
                                           "capture": capture}, work / "nerf", stereo={"neighbours": 2})
     sfm_report = json.loads(Path(sfm["report"]).read_text())
@@ -55,6 +56,7 @@ def bench_recon(capture: Path | None = None, preset: str = "classroom-mixed", vi
     figures = {
         "registered": f"{sfm_report['registered_views']}/{sfm_report['total_views']}",
         "registered_share": sfm_report["registered_share"],
+        "sfm_views_per_minute": sfm_report["registered_views"] / timings["sfm"] * 60,
         "mean_reprojection_px": sfm_report["mean_reprojection_px"],
         "centre_error_median_m": truth.get("centre_error_median_m"),
         "centre_error_max_m": truth.get("centre_error_max_m"),
@@ -77,7 +79,8 @@ def main(quick: bool = False, argv: list[str] | None = None) -> int:
     parser.add_argument("--preset", default="classroom-mixed")
     parser.add_argument("--view-px", type=int, default=800)
     parser.add_argument("--max-features", type=int, default=4096)
-    parser.add_argument("--overlap", type=int, default=3)
+    parser.add_argument("--overlap", type=int, default=3, help="frames matched with each (--pairing same_view|sequential)")
+    parser.add_argument("--pairing", default="prematch", choices=("prematch", "same_view", "sequential"))
     parser.add_argument("--work", type=Path, default=None)
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--quick", action="store_true", help="tiny preset, 8 frames, 400 px views")
@@ -85,9 +88,10 @@ def main(quick: bool = False, argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING)
     if quick or args.quick:
         result = bench_recon(args.capture, "tiny", 400, args.max_features, args.overlap, args.work,
-                             synth_frames=8, synth_width=1024)
+                             synth_frames=8, synth_width=1024, pairing=args.pairing)
     else:
-        result = bench_recon(args.capture, args.preset, args.view_px, args.max_features, args.overlap, args.work)
+        result = bench_recon(args.capture, args.preset, args.view_px, args.max_features, args.overlap, args.work,
+                             pairing=args.pairing)
     for stage_name, seconds in result["timings_s"].items():
         print(f"{stage_name:8s} {seconds:8.1f} s")
     print(json.dumps(result["figures"], indent=1))

@@ -12,6 +12,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -21,17 +22,27 @@ from roomflow.core.contracts.cameras import CameraSet, CameraView
 from roomflow.core.errors import InputError
 from roomflow.core.geometry.rig import RigParams, view_name, write_rig_views
 from roomflow.core.params import StageParams
+from roomflow.sfm.prematch import PrematchParams, frame_features, prematch_pairs
 
 log = logging.getLogger("roomflow.sfm.colmap")
 
 
 class ColmapParams(StageParams):
     max_features: int = Field(default=8192, ge=256, description="SIFT features per view")
-    sequential_overlap: int = Field(default=10, ge=1, description="frames matched with each frame (sequential)")
-    same_view_only: bool = Field(default=True, description=(
-        "match view k only with views k and its ring neighbours of the next frames (the rig links the "
-        "slots; ~8x fewer pairs); False: every view pair of the frame pairs (COLMAP sequential)"))
-    quadratic_overlap: bool = Field(default=True, description="also match frames 2^k apart")
+    pairing: Literal["prematch", "same_view", "sequential"] = Field(default="prematch", description=(
+        "prematch: the view pairs that share features in a cheap pre-match of whole frames (prematch.py; "
+        "finds lanes walked the other way); same_view: view k with views k, k+-1 of the next "
+        "sequential_overlap frames; sequential: COLMAP sequential matching, every view pair of those frames"))
+    prematch: PrematchParams = Field(default_factory=PrematchParams)
+    sequential_overlap: int = Field(default=10, ge=1, description="frames matched with each frame (same_view, sequential)")
+    quadratic_overlap: bool = Field(default=True, description="also match frames 2^k apart (same_view, sequential)")
+    mapper: Literal["auto", "incremental", "global"] = Field(default="auto", description=(
+        "incremental: COLMAP's incremental mapper (frames registered one by one); global: GLOMAP "
+        "(pycolmap.global_mapping: rotation averaging + global positioning, much faster on many frames); "
+        "auto: global from global_from_frames frames on"))
+    global_from_frames: int = Field(default=48, ge=2, description="mapper auto: frames from which mapping is global")
+    first_octave: int = Field(default=-1, ge=-1, le=2, description=(
+        "SIFT's first octave: -1 doubles the view first (COLMAP's default, most features), 0 does not (~4x faster)"))
     min_features: int = Field(default=80, ge=0, description="median SIFT features per view below which frames are textureless")
     num_threads: int = Field(default=-1, description="-1 = all cores")
     seed: int = 0
@@ -50,6 +61,12 @@ class ColmapResult:
 
 def colmap_image_name(frame_index: int, view_index: int) -> str:
     return f"v{view_index}/frame_{frame_index:06d}.jpg"
+
+
+def parse_image_name(name: str) -> tuple[int, int]:
+    """(frame index, view index) of a colmap_image_name."""
+    folder, file_name = name.split("/", 1)
+    return int(Path(file_name).stem.split("_")[1]), int(folder[1:])
 
 
 def view_masks(rig: RigParams) -> list[np.ndarray]:
@@ -194,6 +211,7 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
     K = rig.intrinsics()
     extraction = pycolmap.FeatureExtractionOptions(use_gpu=False, num_threads=params.num_threads)
     extraction.sift.max_num_features = params.max_features
+    extraction.sift.first_octave = params.first_octave
     extraction.max_image_size = max(rig.size_px, 1)
     report(0.05, "extracting features")
     total = len(frame_indices) * len(rig.rotations())
@@ -215,9 +233,16 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
     matching = pycolmap.FeatureMatchingOptions(use_gpu=False, num_threads=params.num_threads)
     matching.rig_verification = True
     matching.skip_image_pairs_in_same_frame = True
-    if params.same_view_only:
+    if params.pairing in ("prematch", "same_view"):
         pairs_file = colmap_dir / "pairs.txt"
-        pairs = view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap)
+        if params.pairing == "prematch":
+            pairing = prematch_pairs(frame_features(database, params.prematch.features_per_frame, parse_image_name),
+                                     params.prematch, len(rig.rotations()), track)
+            pairs = pairing.view_pairs
+            log.info("pre-match: %d of %d frame pairs kept, %d view pairs", len(pairing.frame_pairs),
+                     pairing.candidates, len(pairs))
+        else:
+            pairs = view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap)
         pairs_file.write_text("".join(f"{a} {b}\n" for a, b in pairs))
         watched(lambda: pycolmap.match_image_pairs(
             database, matching_options=matching,
@@ -229,27 +254,68 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
         watched(lambda: pycolmap.match_sequential(database, pairing_options=pairing, matching_options=matching),
                 lambda: _count_rows(database, "two_view_geometries"), None, "matching (view pairs)", track)
     report(0.5, "mapping")
-    mapping = pycolmap.IncrementalPipelineOptions(
-        num_threads=params.num_threads, random_seed=params.seed, ba_refine_sensor_from_rig=False,
-        ba_refine_focal_length=False, ba_refine_principal_point=False, ba_refine_extra_params=False)
     sparse_dir = colmap_dir / "sparse"
     sparse_dir.mkdir(parents=True, exist_ok=True)
-    registered = [0]  # frames: the rig mapper registers a whole frame per step, two at the initial pair
-
-    def registering(frames: int):
-        def callback() -> None:
-            registered[0] += frames
-        return callback
-
-    models = watched(lambda: pycolmap.incremental_mapping(database, colmap_dir / "images", sparse_dir, mapping,
-                                                          initial_image_pair_callback=registering(2),
-                                                          next_image_callback=registering(1)),
-                     lambda: registered[0], len(frame_indices), "mapping (frames registered)", track, fill=False)
+    if params.mapper == "global" or (params.mapper == "auto" and len(frame_indices) >= params.global_from_frames):
+        # GLOMAP poses every frame at once (no callback): a phase without a count, then the frames posed
+        report(0.55, "mapping: global (GLOMAP), every frame at once")
+        models = watched(lambda: pycolmap.global_mapping(database, colmap_dir / "images", sparse_dir,
+                                                         global_options(params)),
+                         lambda: 0, None, "mapping (global: rotations, positions, bundle adjustment)", track)
+        registered_frames = max((len({parse_image_name(image.name)[0] for image in model.images.values()
+                                      if image.has_pose}) for model in models.values()), default=0)
+        for _ in track(range(registered_frames), total=len(frame_indices), desc="mapping (frames registered)"):
+            pass
+    else:
+        models = incremental(database, colmap_dir, sparse_dir, params, len(frame_indices), track)
     if not models:
         raise InputError(f"COLMAP registered no view of {total}",
                          hint="the frames may be too far apart or textureless: sample more frames (ingest every_n)")
     model = max(models.values(), key=lambda rec: rec.num_reg_images())
     return _result(model, total, median_features, rig)
+
+
+def incremental(database: Path, colmap_dir: Path, sparse_dir: Path, params: ColmapParams, frames: int, track):
+    """COLMAP's incremental mapper (rig frames), frames registered counted from its callbacks."""
+    import pycolmap
+
+    mapping = pycolmap.IncrementalPipelineOptions(
+        num_threads=params.num_threads, random_seed=params.seed, ba_refine_sensor_from_rig=False,
+        ba_refine_focal_length=False, ba_refine_principal_point=False, ba_refine_extra_params=False)
+    registered = [0]  # frames: the rig mapper registers a whole frame per step, two at the initial pair
+
+    def registering(count: int):
+        def callback() -> None:
+            registered[0] += count
+        return callback
+
+    return watched(lambda: pycolmap.incremental_mapping(database, colmap_dir / "images", sparse_dir, mapping,
+                                                        initial_image_pair_callback=registering(2),
+                                                        next_image_callback=registering(1)),
+                   lambda: registered[0], frames, "mapping (frames registered)", track, fill=False)
+
+
+def global_options(params: ColmapParams):
+    """GLOMAP (pycolmap.global_mapping) options: CPU, the rig and the intrinsics held fixed."""
+    import pycolmap
+
+    options = pycolmap.GlobalPipelineOptions()
+    options.num_threads = params.num_threads
+    options.random_seed = params.seed
+    mapper = options.mapper
+    mapper.num_threads = params.num_threads
+    mapper.random_seed = params.seed
+    mapper.refine_sensor_from_rig = False
+    mapper.rotation_averaging.refine_sensor_from_rig = False
+    mapper.global_positioning.refine_sensor_from_rig = False
+    mapper.global_positioning.use_gpu = False
+    adjustment = mapper.bundle_adjustment
+    adjustment.refine_sensor_from_rig = False
+    adjustment.refine_focal_length = False
+    adjustment.refine_principal_point = False
+    adjustment.refine_extra_params = False
+    adjustment.ceres.use_gpu = False
+    return options
 
 
 def _result(model, total: int, median_features: float, rig: RigParams) -> ColmapResult:

@@ -28,11 +28,30 @@ class SfmParams(StageParams):
     rig: RigParams = Field(default_factory=RigParams, description="virtual pinhole views per frame")
     colmap: ColmapParams = Field(default_factory=ColmapParams)
     scale: ScaleParams = Field(default_factory=ScaleParams)
-    min_registered_share: float = Field(default=0.9, ge=0, le=1, description="fail below this share of views registered")
+    min_registered_share: float = Field(default=0.98, ge=0, le=1, description="fail below this share of views registered")
     oracle_sparse_points: int = Field(default=20000, ge=100, description="oracle: sparse points sampled from truth depth")
 
 
-@stage("sfm", version="1", params=SfmParams,
+def frame_ranges(indices: list[int]) -> str:
+    """'3-7, 12, 20-21' of sorted frame indices."""
+    runs: list[list[int]] = []
+    for index in sorted(indices):
+        if runs and index == runs[-1][1] + 1:
+            runs[-1][1] = index
+        else:
+            runs.append([index, index])
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in runs)
+
+
+def registration_shortfall(registered: int, total: int, needed: float, frame_indices: list[int],
+                           posed_frames: set[int]) -> str:
+    """The one line of a capture SfM could not pose enough of: the share and the frames left out."""
+    missing = [index for index in frame_indices if index not in posed_frames]
+    return (f"SfM registered {registered} of {total} views ({registered / max(total, 1):.0%}; at least "
+            f"{needed:.0%} needed): frames {frame_ranges(missing)} did not join the model")
+
+
+@stage("sfm", version="2", params=SfmParams,
        inputs={"frames": "ingest frames folder", "capture": "capture folder (truth, markers, room height; oracle)"},
        optional_inputs=("capture",),
        outputs={"cameras": "CameraSet JSON, room frame (metres)", "views": "folder of the pinhole view JPEGs",
@@ -69,9 +88,11 @@ def sfm(ctx: StageContext, params: SfmParams) -> dict[str, Path]:
                       mean_reprojection_px=result.mean_reprojection_px, median_features=result.median_features,
                       sparse_points=len(result.points))
         if registered < params.min_registered_share * total:
-            raise InputError(f"only {registered} of {total} views registered "
-                             f"(< {params.min_registered_share:.0%})",
-                             hint="sample frames closer together (ingest every_n), or lower min_registered_share")
+            raise InputError(registration_shortfall(registered, total, params.min_registered_share,
+                                                    [i for i, _ in frames],
+                                                    {v.frame_index for v in result.cameras.views}),
+                             hint="capture more frames per metre of walk (ingest metres_per_frame or every_n), walk "
+                                  "the missing part again, or lower sfm min_registered_share")
         ctx.progress.report(0.85, "levelling and scale")
         cameras, points, scale_report = metric_frame(result.cameras, result.points, views_dir, capture,
                                                      params.scale, ctx.log)
