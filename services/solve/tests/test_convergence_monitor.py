@@ -89,8 +89,9 @@ def test_a_drifting_average_is_not_converged_and_the_start_up_is_never_averaged(
     record = monitor.record(log)
     assert record.status == "not converged" and "has not settled" in record.reason
     assert record.average_monitor_change["m1"] > 0.1
-    # a window longer than half the cap averages only the cap's second half
-    assert ConvergenceCriteria(average_window=300).average_start(400) == 200
+    # a window longer than half the cap would average the start-up: no averaging then
+    assert ConvergenceCriteria(average_window=200).average_start(400) == 200
+    assert ConvergenceCriteria(average_window=201).average_start(400) is None
     assert ConvergenceCriteria(average_window=0).average_start(400) is None
 
 

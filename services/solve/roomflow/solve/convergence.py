@@ -55,16 +55,18 @@ class ConvergenceCriteria(StageParams):
     monitor_window: int = Field(default=100, ge=1, description="iterations the monitor speeds must hold still")
     speed_floor_m_s: float = Field(default=0.01, gt=0, description="|U| below this counts as this in the relative test, m/s")
     average_window: int = Field(default=300, ge=0, description="iterations before the cap whose mean fields are used "
-                                                              "when SIMPLE has not converged at the cap (0: off)")
+                                                              "when SIMPLE has not converged at the cap (0, or more "
+                                                              "than half the cap: off)")
     average_monitor_change: float = Field(default=0.1, gt=0, description="allowed difference of each monitor's |mean U| "
                                                                         "over the window's two halves, over |mean U|")
 
     def average_start(self, cap: int) -> int | None:
-        """The iteration after which fieldAverage starts: ``average_window`` before the cap, at most
-        the cap's second half (the start-up transient is never averaged); None: no averaging."""
-        if not self.enabled or self.average_window <= 0 or cap < 2:
+        """The iteration after which fieldAverage starts, ``average_window`` before the cap; None (no
+        averaging) when the window is off or longer than half the cap (the start-up transient is
+        never averaged)."""
+        if not self.enabled or self.average_window <= 0 or 2 * self.average_window > cap:
             return None
-        return cap - min(self.average_window, cap // 2)
+        return cap - self.average_window
 
 
 def _residual_excess(residuals: dict[str, float], criteria: ConvergenceCriteria) -> list[str]:
