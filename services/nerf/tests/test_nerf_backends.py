@@ -260,6 +260,17 @@ def test_rectified_views_of_a_pair_look_around_the_baseline_and_use_the_whole_vi
     truth = _plane_depth(accepted[0].view, 0.0)  # looking straight down at the floor z = 0
     good = (depth > 0) & (truth > 0)
     assert good.mean() > 0.9 and np.median(np.abs(depth[good] - truth[good]) / truth[good]) < 0.012
+    # matched against the right view warped by the floor's own plane (z = 0): a small residual search
+    # finds the floor everywhere (a warp of the wrong sign or scale leaves it outside the search)
+    from roomflow.nerf.multiview import plane_depth
+
+    images = read_frames(frames, {0, 5})
+    plane = plane_depth(images, poses, pairs[0], np.asarray(accepted[0].view.rotation), accepted[0].view.K, 256, 0.0,
+                        stereo, 32)
+    on_floor = (plane > 0) & (truth > 0)
+    assert on_floor.mean() > 0.8 and np.median(np.abs(plane[on_floor] - truth[on_floor]) / truth[on_floor]) < 0.012
+    assert plane_depth(images, poses, pairs[0], np.asarray(accepted[0].view.rotation), accepted[0].view.K, 256, 1.25,
+                       stereo, 32) is None  # a plane at eye height is not seen
 
 
 def test_multiview_sees_more_of_the_room_than_pairs_along_the_walk(tmp_path):

@@ -2,6 +2,11 @@
 
     .venv/bin/python -m roomflow.nerf.bench_dense [--capture DIR | --preset tiny] [--frames 8]
                                                   [--sfm-px 400] [--view-px 0] [--backends stereo,multiview]
+                                                  [--params JSON] [--sfm DIR]
+
+--params: nerf params given to every backend (e.g. the demo's '{"stereo": {"min_maps": 1, ...}}');
+--sfm: reuse a folder with sfm's outputs (cameras.json, views/, sparse.npy) of that capture instead
+of running sfm (then no views/min figure).
 
 Renders the preset (unless --capture), runs ingest and sfm (COLMAP on --sfm-px views: views
 registered per minute), then each dense backend on those poses (with --view-px: views re-cut at that
@@ -23,24 +28,28 @@ from roomflow.core.local_run import run_stage_locally
 
 
 def bench_dense(capture: Path | None, preset: str, frames: int, width: int, sfm_px: int, view_px: int,
-                backends: list[str], work: Path) -> dict:
+                backends: list[str], work: Path, base_params: dict | None = None, sfm_dir: Path | None = None) -> dict:
     """Timings and figures of sfm and of every dense backend (dict, JSON-ready)."""
     result: dict = {"backends": {}}
     if capture is None:
         capture = run_stage_locally("synth", {}, {"preset": preset, "frames": frames, "width": width, "video": False},
                                     work / "synth").outputs["capture"]
     frames_dir = run_stage_locally("ingest", {"capture": capture}, {}, work / "ingest").outputs["frames"]
-    started = time.perf_counter()
-    sfm = run_stage_locally("sfm", {"frames": frames_dir, "capture": capture}, {"rig": {"size_px": sfm_px}},
-                            work / "sfm", use_cache=False)
-    sfm_s = time.perf_counter() - started
-    registered = int(sfm.figures["registered_views"])
-    result["sfm"] = {"seconds": sfm_s, "registered": f"{registered}/{sfm.figures['total_views']}",
-                     "views_per_minute": registered / sfm_s * 60, "view_px": sfm_px}
-    inputs = {"cameras": sfm.outputs["cameras"], "views": sfm.outputs["views"], "sparse": sfm.outputs["sparse"],
-              "capture": capture, "frames": frames_dir}
+    if sfm_dir is not None:
+        sfm_outputs = {"cameras": sfm_dir / "cameras.json", "views": sfm_dir / "views", "sparse": sfm_dir / "sparse.npy"}
+        result["sfm"] = None
+    else:
+        started = time.perf_counter()
+        sfm = run_stage_locally("sfm", {"frames": frames_dir, "capture": capture}, {"rig": {"size_px": sfm_px}},
+                                work / "sfm", use_cache=False)
+        sfm_s = time.perf_counter() - started
+        registered = int(sfm.figures["registered_views"])
+        result["sfm"] = {"seconds": sfm_s, "registered": f"{registered}/{sfm.figures['total_views']}",
+                         "views_per_minute": registered / sfm_s * 60, "view_px": sfm_px}
+        sfm_outputs = {name: sfm.outputs[name] for name in ("cameras", "views", "sparse")}
+    inputs = {**sfm_outputs, "capture": capture, "frames": frames_dir}
     for backend in backends:
-        params: dict = {"backend": backend}
+        params: dict = {**(base_params or {}), "backend": backend}
         if view_px:
             params["view_size_px"] = view_px
         started = time.perf_counter()
@@ -58,7 +67,7 @@ def bench_dense(capture: Path | None, preset: str, frames: int, width: int, sfm_
 def _table(result: dict) -> str:
     sfm = result["sfm"]
     lines = [f"sfm: {sfm['registered']} views registered at {sfm['view_px']} px in {sfm['seconds']:.1f} s "
-             f"({sfm['views_per_minute']:.1f} views/min)",
+             f"({sfm['views_per_minute']:.1f} views/min)" if sfm else "sfm: outputs reused (--sfm)",
              f"{'backend':<10} {'s':>7} {'x time':>7} {'points':>9} {'points/s':>9} {'<2cm':>6} {'<5cm':>6} "
              f"{'seat/top':>9} {'x s/t':>6}"]
     base = next(iter(result["backends"].values()), None)
@@ -81,6 +90,8 @@ def main(quick: bool = False, argv: list[str] | None = None) -> int:
     parser.add_argument("--sfm-px", type=int, default=400)
     parser.add_argument("--view-px", type=int, default=0, help="re-cut the dense views at this size (0: sfm's)")
     parser.add_argument("--backends", default="stereo,multiview")
+    parser.add_argument("--params", type=json.loads, default=None, help="nerf params (JSON) for every backend")
+    parser.add_argument("--sfm", type=Path, default=None, help="reuse this folder of sfm outputs")
     parser.add_argument("--work", type=Path, default=None)
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv or [])
@@ -88,7 +99,7 @@ def main(quick: bool = False, argv: list[str] | None = None) -> int:
     work = args.work or Path(tempfile.mkdtemp(prefix="bench_dense_"))
     frames = 6 if quick else args.frames
     result = bench_dense(args.capture, args.preset, frames, args.width, args.sfm_px, args.view_px,
-                         [b.strip() for b in args.backends.split(",") if b.strip()], work)
+                         [b.strip() for b in args.backends.split(",") if b.strip()], work, args.params, args.sfm)
     print(_table(result))
     if args.json:
         args.json.write_text(json.dumps(result, indent=1))

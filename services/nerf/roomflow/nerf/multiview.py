@@ -35,9 +35,9 @@ from pydantic import Field
 from roomflow.core.contracts.cameras import CameraSet, CameraView
 from roomflow.core.contracts.frames import load_frames_manifest
 from roomflow.core.errors import InputError
-from roomflow.core.geometry.equirect import pinhole_intrinsics, pinhole_maps
+from roomflow.core.geometry.equirect import pinhole_intrinsics, pinhole_maps, ray_to_pixel
 from roomflow.core.params import StageParams
-from roomflow.nerf.stereo import StereoParams, disparity_range, sgbm_depth, sparse_agreement, sparse_in_view
+from roomflow.nerf.stereo import StereoParams, sgbm_depth, sparse_agreement, sparse_in_view
 
 log = logging.getLogger("roomflow.nerf.multiview")
 
@@ -47,6 +47,12 @@ class MultiviewParams(StageParams):
     roll_deg: tuple[float, ...] = Field(default=(45.0, 135.0, 225.0, 315.0), description=(
         "optical axes of a pair's rectified views around the baseline, degrees from horizontal-left; "
         "45 and 135 look 45 degrees down to either side"))
+    plane_heights_m: tuple[float, ...] = Field(default=(0.45, 0.6, 0.75), description=(
+        "horizontal planes (room frame z, m: seats, table tops) matched with a plane-warped right view in the "
+        "views looking down; () for none"))
+    plane_search_px: int = Field(default=32, ge=16, description="residual disparity range around such a plane, px")
+    far_margin: float = Field(default=1.5, ge=0, description=(
+        "SGBM searches no farther than the farthest sparse points seen (98th percentile) x this; 0: to infinity"))
     fov_deg: float = Field(default=100.0, gt=10, lt=170, description="field of view of a rectified view")
     size_px: int | None = Field(default=None, ge=32, le=4096, description=(
         "rectified view size, px (None: nerf view_size_px, else sfm's view size)"))
@@ -162,26 +168,92 @@ def pair_views(images: dict[int, np.ndarray], poses: dict[int, tuple[np.ndarray,
         if len(z_sparse) < stereo.min_checks:
             unjudged += 1
             continue
-        # both cuts widened leftwards by the disparity range: SGBM finds no match in the first
+        # disparities between the sparse points' near and far ends (a far bound rejects the false
+        # match of a repeated object one pitch along the baseline, e.g. rows of tables)
+        low, disparities = search_range(K[0, 0], baseline, z_sparse, stereo, params.far_margin)
+        # both cuts widened leftwards by the search: SGBM finds no match in the first low +
         # numDisparities columns, which the 360 frames can fill (a view cut alone loses them)
-        disparities = disparity_range(K[0, 0], baseline, float(np.percentile(z_sparse, 2)) * 0.7, stereo)
+        widen = low + disparities
         K_wide = K.copy()
-        K_wide[0, 2] += disparities
+        K_wide[0, 2] += widen
         cuts = []
         for image, world_from_pano in ((images[pair[0]], world_from_pano_l), (images[pair[1]], world_from_pano_r)):
-            maps = pinhole_maps(rotation @ world_from_pano, K_wide, size + disparities, size, image.shape[1],
-                                image.shape[0])
+            maps = pinhole_maps(rotation @ world_from_pano, K_wide, size + widen, size, image.shape[1], image.shape[0])
             cuts.append(cv2.remap(image, *maps, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP))
-        depth = sgbm_depth(cuts[0], cuts[1], K[0, 0], baseline, 0.0, stereo, disparities)[:, disparities:]
-        cuts[0] = np.ascontiguousarray(cuts[0][:, disparities:])
-        judged = sparse_agreement(depth, u, v, z_sparse, stereo)
+        depth = sgbm_depth(cuts[0], cuts[1], K[0, 0], baseline, 0.0, stereo, disparities, low)[:, widen:]
+        cuts[0] = np.ascontiguousarray(cuts[0][:, widen:])
+        judged = sparse_agreement(depth, u, v, z_sparse, stereo)  # the pair's poses, judged by plain SGBM
         if judged is None:
             unjudged += 1
         elif judged[0] < stereo.min_agree_share:
             rejected += 1
         else:
+            for height in params.plane_heights_m:  # fills what plain SGBM left empty (seats, table tops)
+                plane = plane_depth(images, poses, pair, rotation, K, size, height, stereo, params.plane_search_px)
+                if plane is not None:
+                    depth = np.where(depth > 0, depth, plane)
             accepted.append(VirtualDepth(view, depth, cuts[0], pair))
     return accepted, rejected, unjudged
+
+
+def _cut_at(image: np.ndarray, cam_from_pano: np.ndarray, K: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The equirect ``image`` sampled at CameraView pixel coordinates (x, y) of a pinhole camera."""
+    rays = np.stack([(x - K[0, 2]) / K[0, 0], (y - K[1, 2]) / K[1, 1], np.ones_like(x)], axis=-1) @ cam_from_pano
+    uv = ray_to_pixel(rays, image.shape[1], image.shape[0]) - 0.5
+    return cv2.remap(image, uv[..., 0].astype(np.float32), uv[..., 1].astype(np.float32), cv2.INTER_LINEAR,
+                     borderMode=cv2.BORDER_WRAP)
+
+
+def plane_depth(images: dict[int, np.ndarray], poses: dict[int, tuple[np.ndarray, np.ndarray]], pair: tuple[int, int],
+                rotation: np.ndarray, K: np.ndarray, size: int, height: float, stereo: StereoParams,
+                search_px: int) -> np.ndarray | None:
+    """Depth (m, 0 = none) of the surfaces near the horizontal plane z = ``height`` in a rectified view.
+
+    The right cut is warped by the plane's disparity (f b / its depth at each pixel), so a seat or
+    table top at that height lines up with the left view, foreshortening included, and SGBM looks
+    only for a small residual (+- search_px / 2): block matching between views tens of degrees
+    apart fails on oblique horizontal surfaces otherwise. None where the plane is not in view."""
+    (c_l, world_from_pano_l), (c_r, world_from_pano_r) = poses[pair[0]], poses[pair[1]]
+    if height >= c_l[2] - 0.2:
+        return None
+    half = search_px // 2
+    baseline, focal = float(np.linalg.norm(c_r - c_l)), K[0, 0]
+    rows, cols = np.mgrid[0:size, 0:size + half].astype(np.float64)
+    x, y = cols - half + 0.5, rows + 0.5  # view pixel coordinates of the grid widened by `half` on the left
+    down = rotation[0, 2] * (x - K[0, 2]) / focal + rotation[1, 2] * (y - K[1, 2]) / K[1, 1] + rotation[2, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z_plane = (height - c_l[2]) / down  # depth of the plane along each pixel's ray
+    in_view = (z_plane > stereo.min_depth_m) & (z_plane < stereo.max_depth_m)
+    if in_view[:, half:].mean() < 0.05:
+        return None
+    shift = np.where(in_view, focal * baseline / np.where(in_view, z_plane, 1), 0)
+    left = _cut_at(images[pair[0]], rotation @ world_from_pano_l, K, x, y)
+    right = _cut_at(images[pair[1]], rotation @ world_from_pano_r, K, x - shift, y)
+    block = stereo.block_size | 1
+    matcher = cv2.StereoSGBM_create(minDisparity=-half, numDisparities=2 * half, blockSize=block,
+                                    P1=8 * 3 * block ** 2, P2=32 * 3 * block ** 2, disp12MaxDiff=1,
+                                    uniquenessRatio=stereo.uniqueness, speckleWindowSize=100, speckleRange=2,
+                                    mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)
+    residual = matcher.compute(left, right).astype(np.float32) / 16.0
+    interior = (residual > -half + 1) & (residual < half - 1) & in_view
+    disparity = shift + residual
+    with np.errstate(divide="ignore", invalid="ignore"):
+        depth = np.where(interior & (disparity > 0.5), focal * baseline / disparity, 0)
+    depth[(depth < stereo.min_depth_m) | (depth > stereo.max_depth_m)] = 0
+    return depth[:, half:].astype(np.float32)
+
+
+def search_range(focal: float, baseline: float, z_sparse: np.ndarray, stereo: StereoParams,
+                 far_margin: float) -> tuple[int, int]:
+    """(minDisparity, numDisparities) of SGBM for a pair: from the far end of the sparse depths seen
+    (98th percentile x far_margin, 0 with far_margin 0) to their near end (2nd percentile x 0.7)."""
+    low = 0
+    if far_margin > 0:
+        far = min(stereo.max_depth_m, float(np.percentile(z_sparse, 98)) * far_margin)
+        low = int(np.floor(focal * baseline / far))
+    near = max(stereo.min_depth_m, float(np.percentile(z_sparse, 2)) * 0.7)
+    high = focal * baseline / near
+    return low, max(16, int(np.ceil(min(high - low, stereo.max_disparities) / 16.0)) * 16)
 
 
 def consistency_neighbours(views: list[VirtualDepth], sparse: np.ndarray, count: int,
@@ -213,6 +285,31 @@ def drop_depth_edges(depth: np.ndarray, ratio: float, half_width: int) -> np.nda
     return np.where(jump, 0, depth).astype(np.float32)
 
 
+def sample_depth(depth: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Depth at continuous CameraView pixel coordinates (u, v), 0 outside: bilinear where the four
+    pixels around have a depth, else the nearest pixel's (slanted surfaces need the interpolation,
+    occlusion edges must not be mixed)."""
+    height, width = depth.shape
+    x, y = np.asarray(u, np.float32) - 0.5, np.asarray(v, np.float32) - 0.5
+    inside = (x > -0.5) & (y > -0.5) & (x < width - 0.5) & (y < height - 0.5)
+    x0 = np.clip(np.floor(x), 0, width - 2).astype(np.int64)
+    y0 = np.clip(np.floor(y), 0, height - 2).astype(np.int64)
+    ax, ay = np.clip(x - x0, 0, 1).astype(np.float32), np.clip(y - y0, 0, 1).astype(np.float32)
+    flat_depth, flat = depth.ravel(), y0 * width + x0
+    d00, d01, d10, d11 = flat_depth[flat], flat_depth[flat + 1], flat_depth[flat + width], flat_depth[flat + width + 1]
+    linear = (d00 * (1 - ax) + d01 * ax) * (1 - ay) + (d10 * (1 - ax) + d11 * ax) * ay
+    full = (d00 > 0) & (d01 > 0) & (d10 > 0) & (d11 > 0)
+    right, low = ax >= 0.5, ay >= 0.5
+    nearest = np.where(low, np.where(right, d11, d10), np.where(right, d01, d00))
+    return np.where(inside, np.where(full, linear, nearest), 0).astype(np.float32)
+
+
+def _rotate(matrix: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, ...]:
+    """matrix @ (x, y, z) per element, by components (no BLAS: its threads stall on small products)."""
+    m = matrix.astype(np.float32)
+    return tuple(m[i, 0] * x + m[i, 1] * y + m[i, 2] * z for i in range(3))
+
+
 def geometric_support(view: CameraView, depth: np.ndarray, others: list[tuple[CameraView, np.ndarray]],
                       params: MultiviewParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Forward-backward check of every pixel with a depth against other views' depth maps.
@@ -220,36 +317,38 @@ def geometric_support(view: CameraView, depth: np.ndarray, others: list[tuple[Ca
     Returns per pixel of ``view``: supporting views (count), checked views (the point projects
     inside them onto a depth) and the mean of its depth and the supporting round-trip depths."""
     rows, cols = np.nonzero(depth > 0)
-    z = depth[rows, cols].astype(np.float64)
-    K = view.K
-    u0, v0 = cols + 0.5, rows + 0.5
-    world = (np.stack([(u0 - K[0, 2]) / K[0, 0] * z, (v0 - K[1, 2]) / K[1, 1] * z, z], axis=1) - view.t) @ view.R
+    z = depth[rows, cols].astype(np.float32)
+    u0, v0 = (cols + 0.5).astype(np.float32), (rows + 0.5).astype(np.float32)
+    ray_x, ray_y = (u0 - view.cx) / view.fx, (v0 - view.cy) / view.fy  # camera ray with z = 1
     support = np.zeros(len(z), np.int32)
     checked = np.zeros(len(z), np.int32)
     total = z.copy()
     tolerance = params.depth_tolerance_m + params.depth_tolerance_rel * z
+    ones = np.ones_like(z)
     for other, other_depth in others:
-        camera = world @ other.R.T + other.t
-        front = camera[:, 2] > 1e-3
+        rotation = other.R @ view.R.T  # this camera -> other camera: X_o = rotation X + shift
+        shift = (other.t - rotation @ view.t).astype(np.float32)
+        ox, oy, oz = _rotate(rotation, ray_x, ray_y, ones)
+        cx, cy, cz = z * ox + shift[0], z * oy + shift[1], z * oz + shift[2]
+        front = cz > 1e-3
         with np.errstate(divide="ignore", invalid="ignore"):
-            u = np.floor(other.fx * camera[:, 0] / camera[:, 2] + other.cx)
-            v = np.floor(other.fy * camera[:, 1] / camera[:, 2] + other.cy)
+            u = other.fx * cx / cz + other.cx
+            v = other.fy * cy / cz + other.cy
         inside = front & (u >= 0) & (v >= 0) & (u < other.width) & (v < other.height)
-        ui, vi = np.where(inside, u, 0).astype(np.int64), np.where(inside, v, 0).astype(np.int64)
-        z_other = np.where(inside, other_depth[vi, ui], 0).astype(np.float64)
+        u, v = np.where(inside, u, -10), np.where(inside, v, -10)
+        z_other = sample_depth(other_depth, u, v)
         seen = z_other > 0
         checked += seen
-        # back-project the other view's pixel at its own depth, then into this view
-        back = np.stack([(ui + 0.5 - other.cx) / other.fx * z_other, (vi + 0.5 - other.cy) / other.fy * z_other,
-                         z_other], axis=1)
-        here = ((back - other.t) @ other.R) @ view.R.T + view.t
+        # back-project the other view's depth at the projection, then into this view
+        bx, by, bz = (u - other.cx) / other.fx * z_other - shift[0], (v - other.cy) / other.fy * z_other - shift[1], \
+            z_other - shift[2]
+        hx, hy, hz = _rotate(rotation.T, bx, by, bz)
         with np.errstate(divide="ignore", invalid="ignore"):
-            du = view.fx * here[:, 0] / here[:, 2] + view.cx - u0
-            dv = view.fy * here[:, 1] / here[:, 2] + view.cy - v0
-        good = seen & (here[:, 2] > 0) & (np.hypot(du, dv) <= params.reprojection_px) \
-            & (np.abs(here[:, 2] - z) <= tolerance)
+            du = view.fx * hx / hz + view.cx - u0
+            dv = view.fy * hy / hz + view.cy - v0
+        good = seen & (hz > 0) & (du * du + dv * dv <= params.reprojection_px ** 2) & (np.abs(hz - z) <= tolerance)
         support += good
-        total += np.where(good, here[:, 2], 0)
+        total += np.where(good, hz, 0)
     shape = depth.shape
     out_support = np.zeros(shape, np.int32)
     out_checked = np.zeros(shape, np.int32)

@@ -136,19 +136,20 @@ def disparity_range(focal: float, baseline: float, near_m: float, params: Stereo
 
 
 def sgbm_depth(rect_l: np.ndarray, rect_r: np.ndarray, focal: float, baseline: float, near_m: float,
-               params: StereoParams, disparities: int | None = None) -> np.ndarray:
+               params: StereoParams, disparities: int | None = None, min_disparity: int = 0) -> np.ndarray:
     """Depth (m along the optical axis, 0 = none) of the left image of a rectified pair by SGBM,
-    disparities searched down to ``near_m`` (or ``disparities`` given). The first numDisparities
-    columns of the left image find no match: callers that want them widen both images leftwards."""
+    disparities searched down to ``near_m`` (or ``disparities`` given) from ``min_disparity`` up.
+    The first min_disparity + numDisparities columns of the left image find no match: callers that
+    want them widen both images leftwards."""
     if disparities is None:
         disparities = disparity_range(focal, baseline, near_m, params, rect_l.shape[1])
     block = params.block_size | 1
-    matcher = cv2.StereoSGBM_create(minDisparity=0, numDisparities=disparities, blockSize=block,
+    matcher = cv2.StereoSGBM_create(minDisparity=min_disparity, numDisparities=disparities, blockSize=block,
                                     P1=8 * 3 * block ** 2, P2=32 * 3 * block ** 2, disp12MaxDiff=1,
                                     uniquenessRatio=params.uniqueness, speckleWindowSize=100, speckleRange=2,
                                     mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)
     disparity = matcher.compute(rect_l, rect_r).astype(np.float32) / 16.0
-    valid = disparity > 0.5
+    valid = disparity >= max(0.5, min_disparity)  # SGBM marks no match as min_disparity - 1
     depth = np.zeros_like(disparity)
     depth[valid] = focal * baseline / disparity[valid]
     depth[(depth < params.min_depth_m) | (depth > params.max_depth_m)] = 0
