@@ -65,7 +65,8 @@ def test_oracle_sfm_gives_the_true_cameras(tiny_capture, tmp_path):
 @pytest.mark.slow
 def test_a_walk_that_breaks_fails_with_the_share_registered_and_what_to_try(tiny_capture, tmp_path):
     """The last 3 of 6 frames are mirrored (a room SIFT cannot match to the first: the walk breaks
-    there), so at most half the views register: one line with the share, the frames left out and the fix."""
+    there), so at most half the views register: one line with the share, the frames left out and the fix.
+    Mapped by GLOMAP (the mapper of large captures), which returns the two parts as separate models."""
     folder = tmp_path / "broken"
     folder.mkdir()
     for index in range(6):
@@ -73,7 +74,7 @@ def test_a_walk_that_breaks_fails_with_the_share_registered_and_what_to_try(tiny
         cv2.imwrite(str(folder / f"f{index}.jpg"), cv2.flip(image, 1) if index >= 3 else image)
     frames = run_stage("ingest", {"capture": folder}, tmp_path / "ingest", min_relative_sharpness=0)["frames"]
     with pytest.raises(InputError) as caught:
-        run_stage("sfm", {"frames": frames}, tmp_path / "sfm", rig={"size_px": 256})
+        run_stage("sfm", {"frames": frames}, tmp_path / "sfm", rig={"size_px": 256}, colmap={"mapper": "global"})
     line = str(caught.value)
     assert "\n" not in line
     assert re.match(r"SfM registered (\d+) of 48 views \((\d+)%; at least 98% needed\): frames [0-9, -]+ did not "
