@@ -293,11 +293,13 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     if params.ranks > 1:
         run_foam_app("reconstructPar", steady, ["-latestTime"], log_path=logs / "log.reconstructPar")
     steady_time = _latest_time(steady)
-    if monitor.uses_average(simple_log):  # the mean fields stand in for the last iterate from here on
+    if monitor.uses_average(simple_log):  # the mean fields stand in for the last iterate from here on (energy too)
         use_mean_fields(steady / steady_time, averaged_fields)
     for leftover in (steady / steady_time).glob("*Mean"):
         leftover.unlink()
-    energy = energy_balance(steady, info, sources, params.thermal) if sources is not None else None
+    averaged = monitor.uses_average(simple_log)
+    energy = energy_balance(steady, info, sources, params.thermal, average_start if averaged else None) \
+        if sources is not None else None
     supply_flow = sum(abs(_last_flow(steady, p.id)) for p in info.patches if p.group == "inlet")
     outlet_flow = {p.id: _last_flow(steady, p.id) for p in info.patches if p.group == "outlet"}
     tau = info.volume_m3 / supply_flow

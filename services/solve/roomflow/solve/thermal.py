@@ -82,18 +82,24 @@ def prepare_thermal(steady: Path, info: CaseInfo, groups: PatchGroups, physics: 
     return sources
 
 
-def energy_balance(steady: Path, info: CaseInfo, sources: list[HeatSource], params: ThermalParams) -> dict:
+def energy_balance(steady: Path, info: CaseInfo, sources: list[HeatSource], params: ThermalParams,
+                   averaged_after: int | None = None) -> dict:
     """Heat in (W) against the enthalpy the air carries out, rho cp sum over the vents of phi T
-    (K m^3/s, outward positive) at the last iteration; walls are adiabatic, so the two match."""
-    carried = sum(float(function_object_table(steady, f"heat_{p.id}", "surfaceFieldValue.dat")[-1, 1])
-                  for p in info.patches)
+    (K m^3/s, outward positive) at the last iteration, or averaged over the iterations after
+    ``averaged_after`` (a time-averaged solve); walls are adiabatic, so the two match."""
+    def value(name: str) -> float:
+        table = function_object_table(steady, name, "surfaceFieldValue.dat")
+        rows = table[table[:, 0] > averaged_after] if averaged_after is not None else table[-1:]
+        return float((rows if len(rows) else table[-1:])[:, 1].mean())
+
+    carried = sum(value(f"heat_{p.id}") for p in info.patches)
     heat_in = sum(source.watts for source in sources)
     enthalpy_out = RHO * CP * carried
     exhausts = [p for p in info.patches if p.group == "outlet"]
-    flow = sum(abs(float(function_object_table(steady, f"flow_{p.id}", "surfaceFieldValue.dat")[-1, 1])) for p in exhausts)
-    exhaust_t = sum(float(function_object_table(steady, f"heat_{p.id}", "surfaceFieldValue.dat")[-1, 1])
-                    for p in exhausts) / flow - 273.15 if flow else None
+    flow = sum(abs(value(f"flow_{p.id}")) for p in exhausts)
+    exhaust_t = sum(value(f"heat_{p.id}") for p in exhausts) / flow - 273.15 if flow else None
     return {"heat_in_w": heat_in, "enthalpy_out_w": enthalpy_out,
             "closure_error": enthalpy_out / heat_in - 1 if heat_in else None,
             "supply_temperature_c": params.supply_temperature_c, "exhaust_temperature_c": exhaust_t,
-            "occupants": len(sources), "rho_kg_m3": RHO, "cp_j_kgk": CP}
+            "occupants": len(sources), "rho_kg_m3": RHO, "cp_j_kgk": CP,
+            "averaged_iterations_after": averaged_after}
