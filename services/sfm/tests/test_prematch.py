@@ -58,3 +58,24 @@ def test_the_shortfall_line_names_the_share_and_the_frames_left_out():
     line = registration_shortfall(264, 768, 0.98, list(range(96)), set(range(20, 53)))
     assert line == ("SfM registered 264 of 768 views (34%; at least 98% needed): frames 0-19, 53-95 "
                     "did not join the model")
+
+
+def test_the_batched_coarse_pass_counts_what_pairwise_matching_counts():
+    """coarse_scores (every frame against all later ones in one product, pads for short frames) gives
+    the pairwise mutual ratio-test counts exactly; frames sharing features score, unrelated ones hardly."""
+    from roomflow.sfm.prematch import FrameFeatures, coarse_scores, mutual_matches
+
+    rng = np.random.default_rng(1)
+    base = rng.random((64, 128)).astype(np.float32)
+    frames = []
+    for index, size in enumerate((64, 40, 64, 3, 64)):
+        own = rng.random((size, 128)).astype(np.float32)
+        if index in (0, 2):  # frames 0 and 2 see the same 48 things, slightly changed
+            own[:48] = base[:48] + rng.normal(scale=0.01, size=(48, 128)).astype(np.float32)
+        own /= np.linalg.norm(own, axis=1, keepdims=True)
+        frames.append(FrameFeatures(index, own, np.arange(size) % 8))
+    scores = coarse_scores(frames, 0.8)
+    for i in range(5):
+        for j in range(i + 1, 5):
+            assert scores[i, j] == scores[j, i] == len(mutual_matches(frames[i].descriptors, frames[j].descriptors, 0.8)[0])
+    assert scores[0, 2] >= 40 and scores[0, 1] < 5

@@ -129,6 +129,46 @@ def coarse(frames: list[FrameFeatures], count: int) -> list[FrameFeatures]:
     return subset
 
 
+def _best_two(similarity: np.ndarray, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Index of the largest value along ``axis``, the largest and the second largest (array left as it was)."""
+    best = similarity.argmax(axis=axis)
+    index = np.expand_dims(best, axis)
+    first = np.take_along_axis(similarity, index, axis)
+    np.put_along_axis(similarity, index, -3.0, axis)
+    second = similarity.max(axis=axis)
+    np.put_along_axis(similarity, index, first, axis)
+    return best, np.squeeze(first, axis), second
+
+
+def coarse_scores(frames: list[FrameFeatures], ratio: float, track=lambda items, **_: items) -> np.ndarray:
+    """(n, n) mutual ratio-test matches between every two frames, as ``mutual_matches`` counts them,
+    frame i against all later frames in one product (features padded to one count, pads never match)."""
+    count = len(frames)
+    size = max([len(frame.descriptors) for frame in frames] + [2])
+    stacked = np.zeros((count, size, 128), np.float32)
+    valid = np.zeros((count, size), bool)
+    for index, frame in enumerate(frames):
+        stacked[index, :len(frame.descriptors)] = frame.descriptors
+        valid[index, :len(frame.descriptors)] = True
+    squared = ratio * ratio
+    scores = np.zeros((count, count))
+    for i in track(range(count - 1), desc="pre-matching (frames, coarse)"):
+        others = count - i - 1
+        # similarity[b, r, c]: feature r of frame i with feature c of frame i+1+b
+        similarity = np.einsum("rd,bcd->brc", stacked[i], stacked[i + 1:], optimize=True)
+        similarity[:, ~valid[i], :] = -2.0
+        similarity[~valid[i + 1:][:, None, :].repeat(size, axis=1)] = -2.0
+        best_ab, first_ab, second_ab = _best_two(similarity, axis=2)  # (b, r): frame i's features in frame b
+        best_ba, first_ba, second_ba = _best_two(similarity, axis=1)  # (b, c): frame b's features in frame i
+        blocks = np.arange(others)[:, None]
+        rows = np.arange(size)[None, :]
+        keep = (best_ba[blocks, best_ab] == rows) & valid[i][None, :] & (first_ab > -2.0) \
+            & (1.0 - first_ab < squared * (1.0 - second_ab)) \
+            & (1.0 - first_ba[blocks, best_ab] < squared * (1.0 - second_ba[blocks, best_ab]))
+        scores[i, i + 1:] = scores[i + 1:, i] = keep.sum(axis=1)
+    return scores
+
+
 def prematch_pairs(frames: list[FrameFeatures], params: PrematchParams, views: int,
                    track=lambda items, **_: items) -> Pairing:
     """Frame pairs and, within each, the view pairs sharing at least ``min_view_matches`` pre-matches.
@@ -137,12 +177,7 @@ def prematch_pairs(frames: list[FrameFeatures], params: PrematchParams, views: i
     best and its two neighbours in order go to the fine pass (``features_per_frame``), which keeps each
     frame's ``partners`` most pre-matched frames (and always the next frame)."""
     count = len(frames)
-    small = coarse(frames, params.coarse_features)
-    scores = np.zeros((count, count))
-    for i in track(range(count), desc="pre-matching (frames, coarse)"):
-        for j in range(i + 1, count):
-            scores[i, j] = scores[j, i] = len(mutual_matches(small[i].descriptors, small[j].descriptors,
-                                                             params.ratio)[0])
+    scores = coarse_scores(coarse(frames, params.coarse_features), params.ratio, track)
     candidates = {(i, j) for i in range(count) for j in (i + 1, i + 2) if j < count}
     for i in range(count):
         for j in np.argsort(-scores[i])[:params.candidates]:
