@@ -196,12 +196,11 @@ def _plane_depth(view, height: float) -> np.ndarray:
 
 
 def test_geometric_consistency_rejects_a_depth_only_its_own_pair_supports():
-    """Four views looking down at a floor from four frames; view 0's depth is wrong (+8 cm) in a patch,
-    and view 1 (the other view of its pair) repeats the error. Forward-backward checks against the
-    other views keep the true floor (supported by all 3), drop the patch (only its own pair's view
-    agrees), and counting that view alone (min_consistent 1: two views) would have kept it."""
-    from roomflow.nerf.multiview import (MultiviewParams, geometric_support, rectified_rotations, reference_points,
-                                         virtual_view)
+    """Four views looking down at a floor; view 0's depth is wrong (+8 cm) in a patch and view 1 (the
+    other view of its pair) repeats the error. The check runs against views of other pairs only:
+    they support the true floor and none supports the patch; counting the pair's own view would."""
+    from roomflow.nerf.multiview import (MultiviewParams, VirtualDepth, consistency_neighbours, geometric_support,
+                                         rectified_rotations, reference_points, virtual_view)
 
     K = np.array([[80.0, 0, 64], [0, 80.0, 64], [0, 0, 1]])
     centres = [np.array([0.0, 0, 1.4]), np.array([0.6, 0, 1.4]), np.array([0, 0.6, 1.4]), np.array([0.6, 0.6, 1.5])]
@@ -219,13 +218,19 @@ def test_geometric_consistency_rejects_a_depth_only_its_own_pair_supports():
     inside = (u >= 0) & (v >= 0) & (u < 128) & (v < 128)
     depths[1][v[inside], u[inside]] = camera[inside, 2]
     params = MultiviewParams(reprojection_px=1.5, depth_tolerance_m=0.01, depth_tolerance_rel=0.002)
-    others = [(views[k], depths[k]) for k in (1, 2, 3)]
-    support, checked, depth = geometric_support(views[0], depths[0], others, params)
+    # views 0 and 1 are one pair's; the check uses only views of other pairs
+    items = [VirtualDepth(view, depth, np.zeros((128, 128, 3), np.uint8), pair)
+             for view, depth, pair in zip(views, depths, [(0, 1), (0, 1), (2, 4), (3, 5)])]
+    grid = np.stack(np.meshgrid(np.linspace(-0.3, 0.9, 13), np.linspace(-0.3, 0.9, 13), [0.0]), -1).reshape(-1, 3)
+    checks = consistency_neighbours(items, grid, 8, 5)
+    assert sorted(checks[0]) == [2, 3]
+    support, checked, depth = geometric_support(views[0], depths[0], [(views[k], depths[k]) for k in checks[0]], params)
     floor = (slice(30, 40), slice(70, 80))
-    assert (support[floor] == 3).all() and np.allclose(depth[floor], 1.4, atol=2e-3)
-    assert (checked[patch] == 3).all() and (support[patch] <= 1).all()
-    assert not (support[patch] >= params.min_consistent).any()
-    assert (support[patch] >= 1).mean() > 0.8  # its own pair's view agrees: two views are not enough
+    assert (support[floor] == 2).all() and np.allclose(depth[floor], 1.4, atol=2e-3)
+    assert (checked[patch] == 2).all() and (support[patch] == 0).all()
+    # counting the pair's own other view (what a filter of two views does) keeps most of the patch
+    own, _, _ = geometric_support(views[0], depths[0], [(views[k], depths[k]) for k in (1, 2, 3)], params)
+    assert (own[patch] >= 1).mean() > 0.8 and (own[patch] <= 1).all()
 
 
 def test_rectified_views_of_a_pair_look_around_the_baseline_and_use_the_whole_view(tmp_path):

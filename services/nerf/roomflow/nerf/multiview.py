@@ -6,8 +6,12 @@
    up to 90 degrees between lanes) each pair gets ``directions`` rectified pinhole views cut
    straight from both equirect frames with the SfM poses: x along the baseline, optical axes at
    ``roll_deg`` around it (45 degrees down to each side sees seats and table tops from above,
-   from both lanes). Each cut is matched by SGBM and judged against the sparse SfM points
-   (roomflow.nerf.stereo); its left camera is a virtual view with a depth map.
+   from both lanes). Both cuts are widened leftwards by the disparity search (SGBM matches
+   nothing in its first numDisparities columns otherwise), searched only between the sparse points'
+   near and far ends (the far bound rejects the false match one pitch along a row of repeated
+   tables), matched by SGBM and judged against the sparse SfM points (roomflow.nerf.stereo); the
+   left camera is a virtual view with a depth map. Optionally (``plane_heights_m``) views looking
+   down also match against the right cut warped by a horizontal plane (seat, table height).
 2. Edges. Pixels next to a depth jump (occlusion boundaries, where SGBM fattens the foreground)
    are dropped.
 3. Geometric consistency (forward-backward, as in COLMAP's fusion): a pixel's point is projected
@@ -47,9 +51,10 @@ class MultiviewParams(StageParams):
     roll_deg: tuple[float, ...] = Field(default=(45.0, 135.0, 225.0, 315.0), description=(
         "optical axes of a pair's rectified views around the baseline, degrees from horizontal-left; "
         "45 and 135 look 45 degrees down to either side"))
-    plane_heights_m: tuple[float, ...] = Field(default=(0.45, 0.6, 0.75), description=(
-        "horizontal planes (room frame z, m: seats, table tops) matched with a plane-warped right view in the "
-        "views looking down; () for none"))
+    plane_heights_m: tuple[float, ...] = Field(default=(), description=(
+        "horizontal planes (room frame z, m: e.g. 0.45, 0.6, 0.75 for seats and table tops) matched with a "
+        "plane-warped right view in the views looking down, filling what plain SGBM left empty; () for none "
+        "(the default: on classroom-mixed the fills cost more good seat pixels at the edge filter than they add)"))
     plane_search_px: int = Field(default=32, ge=16, description="residual disparity range around such a plane, px")
     far_margin: float = Field(default=1.5, ge=0, description=(
         "SGBM searches no farther than the farthest sparse points seen (98th percentile) x this; 0: to infinity"))
@@ -343,10 +348,10 @@ def geometric_support(view: CameraView, depth: np.ndarray, others: list[tuple[Ca
         bx, by, bz = (u - other.cx) / other.fx * z_other - shift[0], (v - other.cy) / other.fy * z_other - shift[1], \
             z_other - shift[2]
         hx, hy, hz = _rotate(rotation.T, bx, by, bz)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # points behind: filtered by hz > 0
             du = view.fx * hx / hz + view.cx - u0
             dv = view.fy * hy / hz + view.cy - v0
-        good = seen & (hz > 0) & (du * du + dv * dv <= params.reprojection_px ** 2) & (np.abs(hz - z) <= tolerance)
+            good = seen & (hz > 0) & (du * du + dv * dv <= params.reprojection_px ** 2) & (np.abs(hz - z) <= tolerance)
         support += good
         total += np.where(good, hz, 0)
     shape = depth.shape
