@@ -7,9 +7,10 @@ params:
   # pair checks (measured on classroom-mixed: 0.88 M points, chairs 27/32 found vs 14/32 with the
   # stage defaults, which are tuned for 40 frames of 800 px views)
   nerf: {stereo: {min_maps: 1, neighbours: 4, min_checks: 8, check_tolerance: 0.02, min_agree_share: 0.85}}
-  # SIMPLE cap 500: the empty room converges (SIMPLEC relaxation 0.9, ~400 iterations); a furnished room that does
-  # not settle on this coarse mesh uses the mean of iterations 301-500 (recorded time-averaged); about +1 min
-  # over the old 300 cap (0.3 s per iteration on the demo's 100 k-cell furnished mesh), within the 8 minutes
+  # SIMPLE cap 500: an empty room converges (SIMPLEC relaxation 0.9; classroom truth: 379 iterations); the furnished
+  # one does not settle on this coarse mesh and is averaged over iterations 301-500, which is still too short at
+  # its monitor (measured: the window's halves differ 53 %, recorded not converged, red); about +1 min over the old
+  # 300 cap (0.25 CPU s per iteration on the demo's 100 k-cell furnished mesh)
   solve: {iterations: 500, convergence: {average_window: 200}, end_time_constants: 3.0, steps_per_time_constant: 60}
 configurations: [empty, "chairs+tables"]
 mesh_preset: coarse
