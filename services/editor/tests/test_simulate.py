@@ -80,7 +80,9 @@ def test_simulate_in_the_page(run_dir: Path, chromium, open_editor) -> None:
         drawn = page.evaluate("""() => { const c = document.getElementById('decay');
             const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; const seen = new Set();
             for (let i = 0; i < d.length; i += 4) seen.add(`${d[i]},${d[i + 1]},${d[i + 2]}`); return [...seen]; }""")
-        assert {"47,111,219", "229,72,77"} <= set(drawn)  # both decay curves, in the first two palette colours
+        # both decay curves, in the first two palette colours (legend swatches: the curves of a one-chair room
+        # nearly coincide, and the later one covers the first)
+        assert {"47,111,219", "229,72,77"} <= set(drawn)
         assert page.errors == []
     finally:
         server.stop()

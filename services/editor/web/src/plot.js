@@ -27,7 +27,8 @@ export function drawDecay(canvas, curves) {
     ctx.beginPath();
     curve.time_s.forEach((t, i) => (i ? ctx.lineTo(x(t), y(curve.c_star[i])) : ctx.moveTo(x(t), y(curve.c_star[i]))));
     ctx.stroke();
-    ctx.fillStyle = ctx.strokeStyle;
+    ctx.fillStyle = ctx.strokeStyle;  // legend: a swatch (identifies a curve another one overlaps) and the name
+    ctx.fillRect(w - right - 104, top + 5 + 12 * k, 10, 6);
     ctx.fillText(curve.name, w - right - 90, top + 12 + 12 * k);
   });
   ctx.lineWidth = 1;
