@@ -46,3 +46,14 @@ def test_a_validate_mesh_gci_reaches_the_metrics_params(tmp_path) -> None:
     with pytest.raises(InputError) as caught:
         build_pipeline(validate_run_config(RunConfig(mesh_convergence=[str(tmp_path / "mc.json")])), False)
     assert "finest mesh" in str(caught.value) and "--base-cell 0.4205" in caught.value.hint
+
+
+def test_the_dense_step_gets_the_frames_when_its_backend_cuts_from_them() -> None:
+    def nerf_inputs(config: RunConfig) -> dict:
+        spec = build_pipeline(validate_run_config(config), has_truth=False)
+        return next(step.inputs for step in spec.steps if step.stage == "nerf")
+
+    assert "frames" not in nerf_inputs(RunConfig(backends={"nerf": "stereo"}))
+    assert nerf_inputs(RunConfig(backends={"nerf": "multiview"}))["frames"] == "ingest.frames"
+    assert nerf_inputs(RunConfig(backends={"nerf": "stereo"}, params={"nerf": {"view_size_px": 640}}))["frames"] \
+        == "ingest.frames"

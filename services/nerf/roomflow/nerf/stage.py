@@ -74,7 +74,7 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
             if "frames" not in ctx.inputs:
                 raise InputError("nerf backend 'multiview' needs input `frames` (the ingest frames: it cuts its "
                                  "rectified pairs from the 360 frames)",
-                                 hint="pass --in frames=<ingest frames folder>, or set nerf view_size_px in a run")
+                                 hint="pass --in frames=<ingest frames folder> (`roomflow run` passes them)")
             chunks, pair_report = dense_multiview(cameras, Path(ctx.inputs["frames"]), sparse, params.stereo,
                                                   params.multiview, size_px=params.view_size_px,
                                                   track=ctx.progress.track)

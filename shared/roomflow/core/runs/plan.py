@@ -20,8 +20,8 @@ def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
         Step(id="ingest", stage="ingest", inputs={"capture": "@capture"}, params=p("ingest")),
         Step(id="sfm", stage="sfm", inputs={"frames": "ingest.frames", "capture": "@capture"}, params=p("sfm")),
         Step(id="nerf", stage="nerf", inputs={"cameras": "sfm.cameras", "views": "sfm.views", "sparse": "sfm.sparse",
-                                              "capture": "@capture",  # dense views re-cut from the frames:
-                                              **({"frames": "ingest.frames"} if p("nerf").get("view_size_px") else {})},
+                                              "capture": "@capture",  # views re-cut or pairs cut from the frames:
+                                              **({"frames": "ingest.frames"} if _nerf_uses_frames(config) else {})},
              params=p("nerf")),
         Step(id="segment", stage="segment", inputs={"cameras": "sfm.cameras", "views": "sfm.views",
                                                     "capture": "@capture"}, params=p("segment")),
@@ -40,6 +40,12 @@ def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
                            with_thermal(p("solve"), config.thermal), with_gci(p("metrics"), config),
                            until=last_cfd)
     return PipelineSpec(steps=steps)
+
+
+def _nerf_uses_frames(config: RunConfig) -> bool:
+    """The dense stage reads the ingest frames: views re-cut at ``view_size_px``, or the multiview backend's
+    rectified pairs (cut from the 360 frames)."""
+    return bool(config.stage_params("nerf").get("view_size_px")) or config.resolved_backends().get("nerf") == "multiview"
 
 
 #: base cell of each mesh preset, m (as roomflow.mesh.build.PRESETS; the core names no stage's code)
