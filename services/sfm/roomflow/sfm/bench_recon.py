@@ -31,7 +31,7 @@ def _run(name: str, inputs: dict, work: Path, **params) -> tuple[dict, float]:
 
 def bench_recon(capture: Path | None = None, preset: str = "classroom-mixed", view_px: int = 800,
                 max_features: int = 4096, overlap: int = 3, work: Path | None = None,
-                synth_frames: int | None = None, synth_width: int = 2048, pairing: str = "prematch") -> dict:
+                synth_frames: int | None = None, synth_width: int = 2048, pairing: str = "auto") -> dict:
     """Run ingest -> sfm (colmap) -> nerf (stereo) and return timings (s) and figures."""
     work = Path(work or tempfile.mkdtemp(prefix="bench_recon_"))
     timings: dict[str, float] = {}
@@ -80,7 +80,7 @@ def main(quick: bool = False, argv: list[str] | None = None) -> int:
     parser.add_argument("--view-px", type=int, default=800)
     parser.add_argument("--max-features", type=int, default=4096)
     parser.add_argument("--overlap", type=int, default=3, help="frames matched with each (--pairing same_view|sequential)")
-    parser.add_argument("--pairing", default="prematch", choices=("prematch", "same_view", "sequential"))
+    parser.add_argument("--pairing", default="auto", choices=("auto", "prematch", "same_view", "sequential"))
     parser.add_argument("--work", type=Path, default=None)
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--quick", action="store_true", help="tiny preset, 8 frames, 400 px views")

@@ -29,10 +29,14 @@ log = logging.getLogger("roomflow.sfm.colmap")
 
 class ColmapParams(StageParams):
     max_features: int = Field(default=8192, ge=256, description="SIFT features per view")
-    pairing: Literal["prematch", "same_view", "sequential"] = Field(default="prematch", description=(
+    pairing: Literal["auto", "prematch", "same_view", "sequential"] = Field(default="auto", description=(
         "prematch: the view pairs that share features in a cheap pre-match of whole frames (prematch.py; "
         "finds lanes walked the other way); same_view: view k with views k, k+-1 of the next "
-        "sequential_overlap frames; sequential: COLMAP sequential matching, every view pair of those frames"))
+        "sequential_overlap frames; sequential: COLMAP sequential matching, every view pair of those frames; "
+        "auto: prematch and same_view together below global_from_frames frames (the along-walk pairs give the "
+        "dense sparse cloud the stereo stage checks its pairs against: prematch alone gave the demo 2.3 k sparse "
+        "points and lost its tables and vents), prematch alone from there on (matching every same_view pair of "
+        "a 96-frame capture costs ~13x the prematch pairs)"))
     prematch: PrematchParams = Field(default_factory=PrematchParams)
     sequential_overlap: int = Field(default=10, ge=1, description="frames matched with each frame (same_view, sequential)")
     quadratic_overlap: bool = Field(default=True, description="also match frames 2^k apart (same_view, sequential)")
@@ -233,16 +237,20 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
     matching = pycolmap.FeatureMatchingOptions(use_gpu=False, num_threads=params.num_threads)
     matching.rig_verification = True
     matching.skip_image_pairs_in_same_frame = True
-    if params.pairing in ("prematch", "same_view"):
+    large = len(frame_indices) >= params.global_from_frames
+    if params.pairing in ("auto", "prematch", "same_view"):
         pairs_file = colmap_dir / "pairs.txt"
-        if params.pairing == "prematch":
+        pairs = []
+        if params.pairing in ("auto", "prematch"):
             pairing = prematch_pairs(frame_features(database, params.prematch.features_per_frame, parse_image_name),
                                      params.prematch, len(rig.rotations()), track)
-            pairs = pairing.view_pairs
+            pairs = list(pairing.view_pairs)
             log.info("pre-match: %d of %d frame pairs kept, %d view pairs", len(pairing.frame_pairs),
                      pairing.candidates, len(pairs))
-        else:
-            pairs = view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap)
+        if params.pairing == "same_view" or (params.pairing == "auto" and not large):
+            known = {tuple(sorted(pair)) for pair in pairs}
+            pairs += [pair for pair in view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap)
+                      if tuple(sorted(pair)) not in known]
         pairs_file.write_text("".join(f"{a} {b}\n" for a, b in pairs))
         watched(lambda: pycolmap.match_image_pairs(
             database, matching_options=matching,
@@ -256,7 +264,7 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
     report(0.5, "mapping")
     sparse_dir = colmap_dir / "sparse"
     sparse_dir.mkdir(parents=True, exist_ok=True)
-    if params.mapper == "global" or (params.mapper == "auto" and len(frame_indices) >= params.global_from_frames):
+    if params.mapper == "global" or (params.mapper == "auto" and large):
         # GLOMAP poses every frame at once (no callback): a phase without a count, then the frames posed
         report(0.55, "mapping: global (GLOMAP), every frame at once")
         models = watched(lambda: pycolmap.global_mapping(database, colmap_dir / "images", sparse_dir,
