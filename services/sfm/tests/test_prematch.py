@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from roomflow.core.geometry.rig import RigParams
-from roomflow.sfm.colmap_rig import colmap_image_name, parse_image_name, view_pairs, write_views
+from roomflow.sfm.colmap_rig import (ColmapParams, colmap_image_name, matches_along_walk, merged_pairs,
+                                     parse_image_name, view_pairs, write_views)
 from roomflow.sfm.prematch import PrematchParams, frame_features, prematch_pairs
 from roomflow.sfm.stage import frame_ranges, registration_shortfall
 
@@ -79,3 +80,13 @@ def test_the_batched_coarse_pass_counts_what_pairwise_matching_counts():
         for j in range(i + 1, 5):
             assert scores[i, j] == scores[j, i] == len(mutual_matches(frames[i].descriptors, frames[j].descriptors, 0.8)[0])
     assert scores[0, 2] >= 40 and scores[0, 1] < 5
+
+
+def test_small_captures_match_along_the_walk_too_large_ones_only_prematched():
+    """pairing auto: below global_from_frames the along-walk (same_view) pairs join the prematch ones — with
+    prematch alone `make demo` (24 frames) kept 2.3 k sparse points and lost its tables and vents."""
+    auto = ColmapParams()
+    assert auto.pairing == "auto" and matches_along_walk(auto, 24) and not matches_along_walk(auto, 96)
+    assert not matches_along_walk(ColmapParams(pairing="prematch"), 24)
+    assert matches_along_walk(ColmapParams(pairing="same_view"), 96)
+    assert merged_pairs([("a", "b")], [("b", "a"), ("a", "c")]) == [("a", "b"), ("a", "c")]

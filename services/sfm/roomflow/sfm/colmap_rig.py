@@ -104,6 +104,19 @@ def write_views(frames: list[tuple[int, Path]], rig: RigParams, views_dir: Path,
         cv2.imwrite(str(mask_path), masks[view_index])
 
 
+def matches_along_walk(params: ColmapParams, frames: int) -> bool:
+    """Whether the same_view pairs (along the walk) are matched: pairing same_view, or auto on a capture of fewer
+    than ``global_from_frames`` frames (beside the prematch pairs: the stereo stage checks its pairs against the
+    sparse points those along-walk matches give)."""
+    return params.pairing == "same_view" or (params.pairing == "auto" and frames < params.global_from_frames)
+
+
+def merged_pairs(first: list[tuple[str, str]], more: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """``first`` then the pairs of ``more`` not in it (in either order)."""
+    known = {tuple(sorted(pair)) for pair in first}
+    return list(first) + [pair for pair in more if tuple(sorted(pair)) not in known]
+
+
 def view_pairs(frame_indices: list[int], rig: RigParams, overlap: int, quadratic: bool) -> list[tuple[str, str]]:
     """Image pairs: view k of frame i with views k, k-1 and k+1 (same ring) of frames i+1..i+overlap
     (and i+2^m with ``quadratic``), as COLMAP image names."""
@@ -247,10 +260,8 @@ def run_colmap(frame_indices: list[int], rig: RigParams, colmap_dir: Path, param
             pairs = list(pairing.view_pairs)
             log.info("pre-match: %d of %d frame pairs kept, %d view pairs", len(pairing.frame_pairs),
                      pairing.candidates, len(pairs))
-        if params.pairing == "same_view" or (params.pairing == "auto" and not large):
-            known = {tuple(sorted(pair)) for pair in pairs}
-            pairs += [pair for pair in view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap)
-                      if tuple(sorted(pair)) not in known]
+        if matches_along_walk(params, len(frame_indices)):
+            pairs = merged_pairs(pairs, view_pairs(frame_indices, rig, params.sequential_overlap, params.quadratic_overlap))
         pairs_file.write_text("".join(f"{a} {b}\n" for a, b in pairs))
         watched(lambda: pycolmap.match_image_pairs(
             database, matching_options=matching,
