@@ -1,7 +1,5 @@
 """Pre-matching frames picks the view pairs that see the same things, whatever way the camera faces."""
 
-from pathlib import Path
-
 import cv2
 import numpy as np
 import pytest
