@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import time
 import urllib.request
 from pathlib import Path
 
@@ -85,10 +86,15 @@ def counter_totals(process: servers.Process, names: tuple[str, ...]) -> dict[str
     return totals
 
 
-def harvest(process: servers.Process, names: tuple[str, ...], tally: dict[str, int]) -> bool:
+def harvest(process: servers.Process, names: tuple[str, ...], tally: dict[str, int], wait_s: float = 0.0) -> bool:
     """Add a process's counters to tally (call it right before killing or stopping the process);
-    False (and tally['unread'] + 1) when it did not answer."""
+    False (and tally['unread'] + 1) when it did not answer within wait_s seconds (a process restarted
+    moments ago may not have opened its /metrics port yet)."""
+    deadline = time.monotonic() + wait_s
     totals = counter_totals(process, names)
+    while totals is None and time.monotonic() < deadline and process.alive():
+        time.sleep(0.2)
+        totals = counter_totals(process, names)
     if totals is None:
         tally["unread"] = tally.get("unread", 0) + 1
         return False

@@ -174,8 +174,9 @@ def test_fault_campaign(tmp_path, own_nats, s3_server, s3_credentials) -> None:
         over = {key: (count, hits[key]) for key, count in starts.items() if count > 1 + hits[key]}
         assert not over  # no step executed more often than one plus the kills that hit it
         redeliveries = sum(attempts.values()) - ROOMS * 5
-        read = [fleetkit.harvest(pool, (REDELIVERED,), worker_tally) for pool in pools.values()]
-        read.append(fleetkit.harvest(orchestrators[-1], (SUPPRESSED,), orchestrator_tally))
+        # the last kill may have restarted a pool a moment ago: give it time to open its /metrics port
+        read = [fleetkit.harvest(pool, (REDELIVERED,), worker_tally, wait_s=30) for pool in pools.values()]
+        read.append(fleetkit.harvest(orchestrators[-1], (SUPPRESSED,), orchestrator_tally, wait_s=30))
         assert all(read), "a live worker pool or the orchestrator did not serve /metrics"
         jetstream = {"JetStream redeliveries": worker_tally.get(REDELIVERED, 0),
                      "duplicate publications suppressed": orchestrator_tally.get(SUPPRESSED, 0),
