@@ -57,3 +57,26 @@ def test_the_dense_step_gets_the_frames_when_its_backend_cuts_from_them() -> Non
     assert nerf_inputs(RunConfig(backends={"nerf": "multiview"}))["frames"] == "ingest.frames"
     assert nerf_inputs(RunConfig(backends={"nerf": "stereo"}, params={"nerf": {"view_size_px": 640}}))["frames"] \
         == "ingest.frames"
+
+
+def test_a_scene_submitted_to_the_fleet_gets_the_same_cfd_steps_as_a_run(tmp_path) -> None:
+    """`roomflow submit scene.json --config C`: thermal and mesh_convergence as in `roomflow run` (the
+    submission once built its steps without them: an isothermal, GCI-less run of a thermal config)."""
+    import json
+
+    from roomflow.core.runs.client import scene_submission
+    from roomflow.core.store.folder import FolderStore
+    from roomflow.testing.scenes import tiny_room_scene
+
+    summary = {"preset": "coarse", "configuration": "empty", "t50_volume_gci": 0.02, "refinement_ratio": 1.45,
+               "runs": [{"base_cell_m": 0.2}]}
+    (tmp_path / "mc.json").write_text(json.dumps(summary))
+    scene = tmp_path / "scene.json"
+    scene.write_text(tiny_room_scene().model_dump_json())
+    config = validate_run_config(RunConfig(thermal=True, mesh_convergence=[str(tmp_path / "mc.json")]))
+    submitted = scene_submission(scene, FolderStore(tmp_path / "store"), config).spec
+    run = build_pipeline(config, has_truth=False)
+    for stage in ("mesh", "solve", "metrics"):
+        assert _params(submitted, stage) == _params(run, stage)
+    assert all(p["thermal"]["enabled"] for p in _params(submitted, "solve"))
+    assert _params(submitted, "metrics")[0]["gci_t50"] == {"empty": 0.02}

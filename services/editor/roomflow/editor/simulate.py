@@ -23,6 +23,7 @@ from roomflow.core.contracts.job import StageJob, StageResult
 from roomflow.core.contracts.metrics import MetricsReport
 from roomflow.core.execute import cache_key, cached_result, execute_job, validate_job
 from roomflow.core.runner import PipelineSpec, Step, run_pipeline
+from roomflow.core.runs.plan import cfd_steps
 from roomflow.core.store.base import ArtifactStore
 from roomflow.editor.api import DecayCurve, Job, ResultRow
 from roomflow.editor.source import CfdSettings
@@ -31,15 +32,9 @@ log = logging.getLogger("roomflow.editor.simulate")
 
 
 def configuration_steps(configuration: str, cfd: CfdSettings) -> list[Step]:
-    """mesh-<name>, solve-<name> and a metrics step for that one configuration (ids and params as in a run)."""
-    return [
-        Step(id=f"mesh-{configuration}", stage="mesh", inputs={"scene": "@scene"},
-             params={**cfd.mesh, "configuration": configuration}),
-        Step(id=f"solve-{configuration}", stage="solve", inputs={"case": f"mesh-{configuration}.case"},
-             params=dict(cfd.solve)),
-        Step(id="metrics", stage="metrics", inputs={f"results:{configuration}": f"solve-{configuration}.results",
-                                                    "scene": "@scene"}, params=dict(cfd.metrics)),
-    ]
+    """mesh-<name>, solve-<name> and a metrics step for that one configuration: the run's own step
+    builder (roomflow.core.runs.plan.cfd_steps) on the params the run's manifest recorded."""
+    return cfd_steps("@scene", [configuration], cfd.mesh, cfd.solve, cfd.metrics)
 
 
 def decay_curve(store: ArtifactStore, results_ref) -> DecayCurve:

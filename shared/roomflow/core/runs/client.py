@@ -22,7 +22,7 @@ from roomflow.core.runs.report import write_report
 from roomflow.core.runs.state import RunState, Submission, manifest_of
 from roomflow.core.runs.summary import summarise
 from roomflow.core.runs.config import RunConfig
-from roomflow.core.runs.plan import build_pipeline, cfd_steps
+from roomflow.core.runs.plan import build_pipeline, config_cfd_steps
 
 
 def is_scene_file(path: Path) -> bool:
@@ -47,9 +47,7 @@ def scene_submission(scene: Path, store: ArtifactStore, config: RunConfig,
 
     load_model(Scene, scene)  # one clear line for a scene that is not valid, before anything is stored
     ref = store.put_file(scene, media_type=MediaType.JSON, name="scene.json")
-    p = config.stage_params
-    spec_steps = cfd_steps("@scene", config.configurations, {**p("mesh"), "preset": config.mesh_preset},
-                           p("solve"), p("metrics"))
+    spec_steps = config_cfd_steps(config, "@scene")
     from roomflow.core.runner import PipelineSpec
 
     return Submission(spec=PipelineSpec(steps=spec_steps), given={"scene": ref},

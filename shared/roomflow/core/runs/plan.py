@@ -36,10 +36,17 @@ def build_pipeline(config: RunConfig, has_truth: bool) -> PipelineSpec:
                           params=p("evaluate")))
     if "mesh" in wanted:
         last_cfd = "metrics" if "metrics" in wanted else ("solve" if "solve" in wanted else "mesh")
-        steps += cfd_steps("fit.scene", config.configurations, {**p("mesh"), "preset": config.mesh_preset},
-                           with_thermal(p("solve"), config.thermal), with_gci(p("metrics"), config),
-                           until=last_cfd)
+        steps += config_cfd_steps(config, "fit.scene", until=last_cfd)
     return PipelineSpec(steps=steps)
+
+
+def config_cfd_steps(config: RunConfig, scene_source: str, until: str = "metrics") -> list[Step]:
+    """The run config's mesh/solve/metrics steps for every configuration, the one place a run config
+    becomes CFD steps (a capture run, a scene submitted to the fleet): the mesh preset, ``thermal``
+    (``with_thermal``) and ``mesh_convergence`` (``with_gci``) applied."""
+    p = config.stage_params
+    return cfd_steps(scene_source, config.configurations, {**p("mesh"), "preset": config.mesh_preset},
+                     with_thermal(p("solve"), config.thermal), with_gci(p("metrics"), config), until=until)
 
 
 def _nerf_uses_frames(config: RunConfig) -> bool:
