@@ -56,9 +56,16 @@ def defines_entry(module_name: str) -> bool:
     return any(isinstance(node, ast.FunctionDef) and node.name == ENTRY for node in tree.body)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m roomflow.core.bench")
+def bench_parser(module: str, doc: str | None) -> argparse.ArgumentParser:
+    """The command line of ``python -m MODULE`` for a bench module: its docstring's first line as the
+    description and ``--quick``; a module adds its own arguments (``--help`` then describes, not runs)."""
+    parser = argparse.ArgumentParser(prog=f"python -m {module}", description=(doc or "").strip().split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = bench_parser("roomflow.core.bench", "Run every benchmark module and print its figures.")
     parser.add_argument("names", nargs="*", help="only modules whose name contains one of these")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)

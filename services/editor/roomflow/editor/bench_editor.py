@@ -140,4 +140,6 @@ def _timed(function) -> float:
 
 
 if __name__ == "__main__":
-    main()
+    from roomflow.core.bench import bench_parser
+
+    main(quick=bench_parser(__spec__.name, __doc__).parse_args().quick)

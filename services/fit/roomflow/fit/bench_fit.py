@@ -15,7 +15,6 @@ is fully visible) and the instance split is the truth's: this measures fitting, 
 
 from __future__ import annotations
 
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -128,7 +127,20 @@ def main(quick: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    if sys.argv[1:] == ["healing"]:
+    from roomflow.core.bench import bench_parser
+
+    parser = bench_parser(__spec__.name, __doc__)
+    parser.add_argument("presets", nargs="*", metavar="preset",
+                        help="synth presets to fit (default: tiny classroom-chairs), or 'healing' alone")
+    args = parser.parse_args()
+    if args.presets == ["healing"]:
         bench_healing()
+    elif not args.presets:
+        main(quick=args.quick)
     else:
-        bench_fit(tuple(sys.argv[1:]) or ("tiny", "classroom-chairs"))
+        from roomflow.core.errors import RoomflowError
+
+        try:
+            bench_fit(tuple(args.presets))
+        except RoomflowError as error:  # e.g. an unknown preset: one line, not a traceback
+            parser.error(error.message.split(" [work files")[0])

@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -156,4 +155,6 @@ def main(quick: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    from roomflow.core.bench import bench_parser
+
+    main(quick=bench_parser(__spec__.name, __doc__).parse_args().quick)

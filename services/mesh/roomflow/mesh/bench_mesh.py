@@ -1,6 +1,6 @@
 """Meshing benchmark: cells, checkMesh figures and seconds per step for the classroom-like scene.
 
-Run: ``.venv/bin/python -m roomflow.mesh.bench_mesh [coarse|default] [configuration ...]``
+Run: ``.venv/bin/python -m roomflow.mesh.bench_mesh [--quick] [coarse|default] [configuration ...]``
 (default: coarse, all four configurations); prints one JSON line per configuration.
 """
 
@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import logging
 import shutil
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -53,6 +52,15 @@ def main(quick: bool = False) -> list[dict]:
 
 
 if __name__ == "__main__":
+    from roomflow.core.bench import bench_parser
+
+    parser = bench_parser(__spec__.name, __doc__)
+    parser.add_argument("preset", nargs="?", default="coarse", choices=sorted(PRESETS))
+    parser.add_argument("configurations", nargs="*", default=list(CONFIGURATIONS), metavar="configuration",
+                        help=f"of {', '.join(CONFIGURATIONS)} (default: all)")
+    args = parser.parse_args()
+    unknown = sorted(set(args.configurations) - set(CONFIGURATIONS))
+    if unknown:
+        parser.error(f"unknown configuration {unknown[0]!r}: use {', '.join(CONFIGURATIONS)}")
     logging.basicConfig(level=logging.WARNING)
-    arguments = sys.argv[1:]
-    bench_mesh(arguments[0] if arguments else "coarse", tuple(arguments[1:]) or CONFIGURATIONS)
+    main(quick=True) if args.quick else bench_mesh(args.preset, tuple(args.configurations))

@@ -45,4 +45,6 @@ def main(quick: bool = False) -> list[dict]:
 
 
 if __name__ == "__main__":
-    main()
+    from roomflow.core.bench import bench_parser
+
+    main(quick=bench_parser(__spec__.name, __doc__).parse_args().quick)

@@ -15,7 +15,6 @@ store, all on 127.0.0.1, stopped by PID.
 
 from __future__ import annotations
 
-import argparse
 import asyncio
 import socket
 import subprocess
@@ -153,6 +152,6 @@ def main(quick: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(prog="python -m roomflow.orchestrator.bench_orchestrator")
-    parser.add_argument("--quick", action="store_true")
-    main(quick=parser.parse_args().quick)
+    from roomflow.core.bench import bench_parser
+
+    main(quick=bench_parser(__spec__.name, __doc__).parse_args().quick)

@@ -6,7 +6,6 @@ Run: .venv/bin/python -m roomflow.solve.bench_annex20 [coarse|medium|fine]
 
 from __future__ import annotations
 
-import sys
 import tempfile
 from pathlib import Path
 
@@ -34,4 +33,9 @@ def main(quick: bool = False) -> dict:
 
 
 if __name__ == "__main__":
-    bench_annex20(sys.argv[1] if len(sys.argv) > 1 else "coarse")
+    from roomflow.core.bench import bench_parser
+
+    parser = bench_parser(__spec__.name, __doc__)
+    parser.add_argument("mesh", nargs="?", default="coarse", choices=("coarse", "medium", "fine"))
+    args = parser.parse_args()
+    main(quick=True) if args.quick else bench_annex20(args.mesh)

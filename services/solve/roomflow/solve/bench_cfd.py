@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import logging
 import shutil
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -111,5 +110,13 @@ def main(quick: bool = False) -> list[dict]:
 
 
 if __name__ == "__main__":
+    from roomflow.core.bench import bench_parser
+
+    parser = bench_parser(__spec__.name, __doc__)
+    parser.add_argument("base_cell_m", nargs="?", type=float, default=0.1, help="mesh base cell, m (default 0.1)")
+    parser.add_argument("iterations", nargs="?", type=int, default=200, help="SIMPLE iterations (default 200)")
+    args = parser.parse_args()
+    if not 0.02 <= args.base_cell_m <= 0.5 or args.iterations < 1:
+        parser.error("base_cell_m must lie in 0.02-0.5 m and iterations be at least 1")
     logging.basicConfig(level=logging.WARNING)
-    bench_cfd(*(float(a) if i == 0 else int(a) for i, a in enumerate(sys.argv[1:3])))
+    main(quick=True) if args.quick else bench_cfd(args.base_cell_m, args.iterations)

@@ -38,3 +38,9 @@ def main(quick: bool = False) -> None:
           f"{PAPER_SECONDS[1] / to_stl:.0f}x less than the paper's 2-5 h per room "
           "(different hardware and inputs: 2 CPU cores, synthetic capture, stereo + oracle segmenter)")
     print(f"whole run incl. CFD: {summary.total_seconds:.0f} s")
+
+
+if __name__ == "__main__":
+    from roomflow.core.bench import bench_parser
+
+    main(quick=bench_parser(__spec__.name, __doc__).parse_args().quick)

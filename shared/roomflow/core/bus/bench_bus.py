@@ -9,7 +9,6 @@ cache hits (pure bus + store overhead) and fresh jobs (cloudstats on a 20k-point
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import socket
@@ -103,6 +102,6 @@ def main(quick: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(prog="python -m roomflow.core.bus.bench_bus")
-    parser.add_argument("--quick", action="store_true")
-    main(quick=parser.parse_args().quick)
+    from roomflow.core.bench import bench_parser
+
+    main(quick=bench_parser(__spec__.name, __doc__).parse_args().quick)
