@@ -42,7 +42,7 @@ def test_simulate_over_the_bus(tmp_path: Path, nats_server, s3_store_url, monkey
                           headers={"Authorization": f"Bearer {server.token}"}) as client:
             job = client.post("/api/simulate", json={"configuration": "chairs"}).json()
             servers.wait_until(lambda: client.get(f"/api/jobs/{job['id']}").json()["state"] in ("done", "failed"),
-                               300, "the simulate job", interval_s=0.5)
+                               600, "the simulate job", interval_s=0.5)  # ~55 s alone; generous under load
             done = client.get(f"/api/jobs/{job['id']}").json()
             assert done["state"] == "done", done["error"]
             assert not done["cached"] and done["row"]["cells"] > 500 and done["row"]["air_changes_per_hour"] > 1
