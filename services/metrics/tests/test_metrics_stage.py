@@ -108,3 +108,31 @@ def test_stage_without_results_is_an_input_error(tmp_path):
     result = execute_job(StageJob(job_id="j", run_id="r", stage="metrics", inputs={}), store,
                          work_root=tmp_path / "work", show_bar=False)
     assert not result.ok and result.error_kind == "input"
+
+
+def test_the_configurations_slices_share_one_colour_scale(tmp_path, monkeypatch):
+    """Age and |U| pictures of two configurations are drawn on one scale per field and plane (each on its
+    own range, a 114-240 s slice and a 155-225 s one looked alike while differing by 40 s)."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from roomflow.metrics import plots
+    from roomflow.metrics.results_folder import Table
+
+    def results(age_low: float, age_high: float, speed: float):
+        xyz = np.array([[0, 0, 1.1], [1, 0, 1.1], [0, 1, 1.1], [1, 1, 1.1]], float)
+        values = np.column_stack([xyz, np.full(4, speed), np.zeros(4), np.zeros(4), np.linspace(age_low, age_high, 4)])
+        table = Table(columns=["x", "y", "z", "Ux", "Uy", "Uz", "age_s"], values=values)
+        return SimpleNamespace(slices={"horizontal": table})
+
+    loaded = {"empty": results(155, 225, 0.1), "chairs": results(114, 240, 0.3)}
+    ranges = plots.shared_slice_ranges(loaded)
+    assert ranges[("horizontal", "age_s")] == (114, 240) and ranges[("horizontal", "speed")] == pytest.approx((0.1, 0.3))
+    drawn = []
+    monkeypatch.setattr(plots, "plot_decay_curves", lambda results, figures, path: path)
+    monkeypatch.setattr(plots, "plot_velocity_slice",
+                        lambda table, title, path, field="speed", value_range=None: drawn.append((field, value_range)))
+    for name, result in loaded.items():
+        plots.plot_run(result, SimpleNamespace(configuration=name), tmp_path / name, ranges)
+    assert drawn.count(("age_s", (114, 240))) == 2 and drawn.count(("speed", ranges[("horizontal", "speed")])) == 2

@@ -21,7 +21,7 @@ _real = get_stage("metrics")
        outputs=_real.outputs, optional_inputs=tuple(_real.optional_inputs), resources=_real.resources)
 def metrics_without_plots(ctx, params):
     """The real metrics stage with plotting switched off."""
-    def no_plots(results, run, folder: Path) -> list:
+    def no_plots(results, run, folder: Path, ranges=None) -> list:
         Path(folder).mkdir(parents=True, exist_ok=True)
         return []
 

@@ -61,25 +61,53 @@ def _masked_triangulation(a: np.ndarray, b: np.ndarray, stretch: float = 3.0):
     return triangulation
 
 
-def plot_velocity_slice(table: Table, title: str, path: Path, field: str = "speed") -> Path:
+def slice_values(table: Table, field: str = "speed") -> np.ndarray:
+    """|U| (m/s) at the slice's points, or the named column (``age_s``: local mean age of air, s)."""
+    if field == "speed":
+        return np.linalg.norm(np.stack([table.column(a) for a in ("Ux", "Uy", "Uz")], axis=1), axis=1)
+    return table.column(field)
+
+
+def shared_slice_ranges(loaded: dict[str, SolveResults]) -> dict[tuple[str, str], tuple[float, float]]:
+    """(plane, field) -> (low, high) over every configuration's slice, so the configurations' pictures of
+    one field share one colour scale and can be compared side by side (fields: speed, age_s)."""
+    ranges: dict[tuple[str, str], tuple[float, float]] = {}
+    for results in loaded.values():
+        for plane, table in results.slices.items():
+            for field in ("speed", "age_s"):
+                if field != "speed" and field not in table.columns:
+                    continue
+                values = slice_values(table, field)
+                values = values[np.isfinite(values)]
+                if not len(values):
+                    continue
+                low, high = ranges.get((plane, field), (np.inf, -np.inf))
+                ranges[(plane, field)] = (min(low, float(values.min())), max(high, float(values.max())))
+    return ranges
+
+
+def plot_velocity_slice(table: Table, title: str, path: Path, field: str = "speed",
+                        value_range: tuple[float, float] | None = None) -> Path:
     """|U| (m/s), or with ``field="age_s"`` the local mean age of air (s), on a planar slice; the
-    plane's normal is the coordinate with the least spread."""
+    plane's normal is the coordinate with the least spread. ``value_range``: the colour scale's ends
+    (shared by the configurations of a report), else this slice's own."""
     plt = _pyplot()
     xyz = np.stack([table.column(a) for a in ("x", "y", "z")], axis=1)
-    if field == "speed":
-        speed = np.linalg.norm(np.stack([table.column(a) for a in ("Ux", "Uy", "Uz")], axis=1), axis=1)
-        label, cmap = "|U| (m/s)", "viridis"
-    else:
-        speed, label, cmap = table.column(field), "local mean age of air (s)", "magma_r"
+    speed = slice_values(table, field)
+    label, cmap = ("|U| (m/s)", "viridis") if field == "speed" else ("local mean age of air (s)", "magma_r")
+    levels = 20
+    if value_range is not None and value_range[1] > value_range[0]:
+        levels = np.linspace(value_range[0], value_range[1], 21)
     normal = int(np.argmin(np.ptp(xyz, axis=0)))
     first, second = [axis for axis in range(3) if axis != normal]
     names = "xyz"
     fig, ax = plt.subplots(figsize=(6.5, 4.8), dpi=110)
     try:
-        artist = ax.tricontourf(_masked_triangulation(xyz[:, first], xyz[:, second]), speed, levels=20,
+        artist = ax.tricontourf(_masked_triangulation(xyz[:, first], xyz[:, second]), speed, levels=levels,
                                 cmap=cmap)
     except (ValueError, RuntimeError):  # too few or collinear points for a triangulation
-        artist = ax.scatter(xyz[:, first], xyz[:, second], c=speed, s=6, cmap=cmap)
+        ends = {} if np.isscalar(levels) else {"vmin": levels[0], "vmax": levels[-1]}
+        artist = ax.scatter(xyz[:, first], xyz[:, second], c=speed, s=6, cmap=cmap, **ends)
     fig.colorbar(artist, ax=ax, label=label)
     ax.set(xlabel=f"{names[first]} (m)", ylabel=f"{names[second]} (m)", aspect="equal",
            title=f"{title} ({names[normal]} = {np.median(xyz[:, normal]):.2f} m)")
@@ -89,14 +117,18 @@ def plot_velocity_slice(table: Table, title: str, path: Path, field: str = "spee
     return path
 
 
-def plot_run(results: SolveResults, figures: ConfigurationMetrics, folder: Path) -> list[Path]:
-    """All figures of one configuration into ``folder``: decay_<name>.png, slice_<plane>_<name>.png."""
+def plot_run(results: SolveResults, figures: ConfigurationMetrics, folder: Path,
+             ranges: dict[tuple[str, str], tuple[float, float]] | None = None) -> list[Path]:
+    """All figures of one configuration into ``folder``: decay_<name>.png, slice_<plane>_<name>.png,
+    age_<plane>_<name>.png; ``ranges`` (shared_slice_ranges) gives the slices' colour scales."""
     folder.mkdir(parents=True, exist_ok=True)
     name = figures.configuration
+    ranges = ranges or {}
     made = [plot_decay_curves(results, figures, folder / f"decay_{name}.png")]
     for plane, table in results.slices.items():
-        made.append(plot_velocity_slice(table, f"{name}: {plane} mid-plane |U|", folder / f"slice_{plane}_{name}.png"))
+        made.append(plot_velocity_slice(table, f"{name}: {plane} mid-plane |U|", folder / f"slice_{plane}_{name}.png",
+                                        value_range=ranges.get((plane, "speed"))))
         if "age_s" in table.columns:
             made.append(plot_velocity_slice(table, f"{name}: {plane} mean age of air", folder / f"age_{plane}_{name}.png",
-                                            field="age_s"))
+                                            field="age_s", value_range=ranges.get((plane, "age_s"))))
     return made

@@ -12,7 +12,7 @@ from roomflow.core.errors import InputError
 from roomflow.metrics.clearance import TAIL_METHOD
 from roomflow.metrics.compute import configuration_metrics, what_if_table
 from roomflow.core.contracts.metrics import MetricsReport
-from roomflow.metrics.plots import plot_run
+from roomflow.metrics.plots import plot_run, shared_slice_ranges
 from roomflow.metrics.report_html import render_report
 from roomflow.metrics.results_folder import load_results
 from roomflow.core.params import StageParams
@@ -33,7 +33,7 @@ class MetricsParams(StageParams):
         "(mesh_convergence.json t50_volume_gci; run config mesh_convergence), shown in the headline"))
 
 
-@stage("metrics", version="3", params=MetricsParams,
+@stage("metrics", version="4", params=MetricsParams,
        inputs={"results*": "solve results folder per configuration: results:<configuration>",
                "scene": "scene.json (optional: monitor labels)"},
        optional_inputs=("scene",),
@@ -70,8 +70,9 @@ def metrics_stage(ctx: StageContext, params: MetricsParams) -> dict[str, Path]:
 
     staging = ctx.work_dir / "staging"
     plot_folder = staging / "plots"
+    ranges = shared_slice_ranges(loaded)  # one colour scale per field and plane across the configurations
     for configuration, results in loaded.items():
-        plots += plot_run(results, runs[configuration], plot_folder)
+        plots += plot_run(results, runs[configuration], plot_folder, ranges)
     (staging / "metrics.json").write_text(report.model_dump_json(indent=1))
     (staging / "report.html").write_text(render_report(report, plots))
     outputs = {}
