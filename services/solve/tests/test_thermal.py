@@ -1,6 +1,7 @@
 """`--thermal` on the tiny furnished room (castellated mesh, real buoyantBoussinesqSimpleFoam): the
-occupant's 70 W leave with the exhaust air (energy balance within 2 %), the run carries its
-convergence record, and a snapped mesh is refused with the fix in one line."""
+occupant's 70 W leave with the exhaust air (energy balance within 2 %), the run starts at the
+well-mixed temperature and converges sooner than from a 22 C room, it carries its convergence
+record, and a snapped mesh is refused with the fix in one line."""
 
 from __future__ import annotations
 
@@ -14,7 +15,9 @@ from roomflow.solve.solve_case import SolveParams, solve_case
 from roomflow.testing.scenes import tiny_room_scene
 
 pytestmark = pytest.mark.slow
-THERMAL = {"enabled": True, "supply_temperature_c": 18.0, "room_temperature_c": 22.0}
+THERMAL = {"enabled": True, "supply_temperature_c": 18.0}
+MIXED_C = 18.0 + 70.0 / (1.2 * 1006 * 0.045)  # 70 W into 45 L/s of 18 C air: 19.29 C
+FROM_22C = 789  # iterations to converge from a 22 C room (this mesh, these criteria; measured 2026-12-22)
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +35,12 @@ def test_occupant_heat_leaves_with_the_exhaust_air(castellated):
     assert info["physics"] == "thermal" and info["steady_application"] == "buoyantBoussinesqSimpleFoam"
     assert energy["heat_in_w"] == pytest.approx(70.0)  # one seated occupant, ASHRAE very light work
     assert energy["enthalpy_out_w"] == pytest.approx(70.0, rel=0.02)
-    # 70 W into 45 L/s of 18 C air: the exhaust is 70 / (1.2 x 1006 x 0.045) = 1.29 K warmer
-    assert energy["exhaust_temperature_c"] == pytest.approx(18.0 + 70.0 / (1.2 * 1006 * 0.045), abs=0.05)
+    assert energy["initial_temperature_c"] == energy["reference_temperature_c"] == pytest.approx(MIXED_C)
+    # the exhaust leaves at the well-mixed temperature, 70 / (1.2 x 1006 x 0.045) = 1.29 K above the supply
+    assert energy["exhaust_temperature_c"] == pytest.approx(MIXED_C, abs=0.05)
+    record = info["convergence"]
+    assert record["status"] == "converged" and record["iterations"] < FROM_22C - 50  # 709 from T_mix
+    assert "energy balance" in record["reason"]
     metrics = configuration_metrics(load_results(root / "results", "results:occupants"))
     assert metrics.physics == "thermal" and metrics.convergence is not None
     assert metrics.convergence.iterations <= 1500 and "T" in metrics.convergence.final_residuals

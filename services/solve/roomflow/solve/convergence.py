@@ -30,11 +30,19 @@ whole window (a split-window stationarity test; a flow still drifting fails it);
 converged`` (red). 10 % is looser than the steady test's 1 % because the monitor sits in the
 occupied zone's slow air (about 0.05 m/s in the furnished classroom), where the flapping jets'
 excursions are largest relative to the mean.
+
+**Energy balance** (thermal solves, ``balance`` given): with adiabatic walls the heat the sources
+put in leaves with the air; a buoyant run is not ``converged`` (nor ``time-averaged``) while the
+enthalpy the vents carry out differs from the heat in by more than ``energy_balance_tolerance``
+(2 %, the issue's test) at the stop (over the averaging window for a time-averaged run). The stop
+test asks it only once residuals and monitors have settled; it is necessary, not sufficient (a run
+started at the well-mixed temperature closes it at iteration 1), hence on top of the others.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +67,8 @@ class ConvergenceCriteria(StageParams):
                                                               "than half the cap: off)")
     average_monitor_change: float = Field(default=0.1, gt=0, description="allowed difference of each monitor's |mean U| "
                                                                         "over the window's two halves, over |mean U|")
+    energy_balance_tolerance: float = Field(default=0.02, gt=0, description="thermal solves: allowed |enthalpy out / "
+                                                                            "heat in - 1| of a converged run")
 
     def average_start(self, cap: int) -> int | None:
         """The iteration after which fieldAverage starts, ``average_window`` before the cap; None (no
@@ -83,8 +93,13 @@ class ConvergenceMonitor:
     """``stop_when`` callback for :func:`roomflow.core.foam.run_foam_app`: reads the U probes file
     as the solver writes it and answers a stop reason once residuals and monitors settle."""
 
-    def __init__(self, criteria: ConvergenceCriteria, probe_file: Path | None, monitors: list[str], cap: int):
+    def __init__(self, criteria: ConvergenceCriteria, probe_file: Path | None, monitors: list[str], cap: int,
+                 balance: Callable[[int | None], float | None] | None = None):
+        """``balance(averaged_after)``: the energy balance's closure error (enthalpy out / heat in - 1)
+        at the last iteration (None) or over the iterations after ``averaged_after``; None: no heat."""
         self.criteria, self.probe_file, self.monitors, self.cap = criteria, probe_file, monitors, cap
+        self.balance = balance
+        self.balance_error: float | None = None  # the last closure error asked for
         self.speeds: deque[np.ndarray] = deque(maxlen=criteria.monitor_window + 1)
         self.history: list[tuple[float, np.ndarray]] = []  # (iteration, monitor velocity vectors (n, 3), m/s)
         self._offset = 0
@@ -145,8 +160,25 @@ class ConvergenceMonitor:
         self.last_change = changes
         if any(v > self.criteria.monitor_change for v in changes.values()):
             return None
+        if self._balance_problem(None) is not None:
+            return None
         self.converged_at = iteration
         return f"converged at iteration {iteration}"
+
+    def _balance_problem(self, averaged_after: int | None) -> str | None:
+        """Why the energy balance fails the criterion (None: it holds, or no balance to check)."""
+        if self.balance is None:
+            return None
+        try:
+            self.balance_error = self.balance(averaged_after)
+        except (OSError, ValueError, IndexError):  # a vent table not written yet
+            self.balance_error = None
+            return "energy balance not available yet"
+        if self.balance_error is None or abs(self.balance_error) <= self.criteria.energy_balance_tolerance:
+            return None
+        where = "over the averaged iterations" if averaged_after is not None else "at the last iteration"
+        return (f"energy balance: enthalpy out differs from heat in by {100 * self.balance_error:+.1f}% {where} "
+                f"(limit {100 * self.criteria.energy_balance_tolerance:g}%)")
 
     def uses_average(self, log: FoamLog) -> bool:
         """True when the run ended unconverged past the averaging start: its mean fields are used."""
@@ -163,9 +195,18 @@ class ConvergenceMonitor:
         converged = self.converged_at is not None
         averaged, average_changes = 0, {}
         if converged:
+            balance = self._balance_problem(None)  # again on the last iteration the solver wrote
             reason = f"residuals and monitor speeds settled at iteration {self.converged_at}"
+            if balance is not None:  # the iterations the stop took moved it out
+                converged, reason = False, f"{reason} but at the last iteration the {balance}"
+            elif self.balance is not None:
+                reason += (f", energy balance {100 * (self.balance_error or 0):+.2g}% "
+                           f"(limit {100 * self.criteria.energy_balance_tolerance:g}%)")
         else:
             problems = _residual_excess(final, self.criteria)
+            balance = self._balance_problem(None)
+            if balance is not None:
+                problems.append(balance)
             if changes is None:
                 problems.append(f"fewer than {self.criteria.monitor_window} iterations of monitor speeds")
             else:
@@ -182,11 +223,13 @@ class ConvergenceMonitor:
             limit = self.criteria.average_monitor_change
             moving = {m: v for m, v in average_changes.items() if v > limit}
             settled = bool(average_changes) and not moving or not self.monitors
-            status = "time-averaged" if settled else "not converged"
+            balance = self._balance_problem(start)
+            status = "time-averaged" if settled and balance is None else "not converged"
             held = ", ".join(f"{m} {100 * v:.2g}%" for m, v in average_changes.items())
             reason = (f"time-averaged over iterations {start + 1}-{start + averaged} ({averaged}): steady SIMPLE did not "
                       f"settle ({reason}); |mean U| at the monitors over the two halves of the window differ by "
-                      f"{held or 'n/a'} (limit {100 * limit:g}%)" + ("" if settled else ": the average has not settled"))
+                      f"{held or 'n/a'} (limit {100 * limit:g}%)" + ("" if settled else ": the average has not settled")
+                      + ("" if balance is None else f"; {balance}"))
         return ConvergenceRecord(
             converged=converged, iterations=len(log.residuals), iteration_cap=self.cap, reason=reason,
             final_residuals=final, tolerance=self.criteria.tolerance,

@@ -275,16 +275,19 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     average_start = params.convergence.average_start(params.iterations)
     if average_start is not None:
         flows["mean_fields"] = field_average_function(averaged_fields, average_start)
-    sources = None
+    heated = None  # the thermal setup (sources, T_mix) of a buoyant solve
     if thermal:
-        sources = prepare_thermal(steady, info, groups, physics, params.thermal, flows, logs, params.ranks)
+        heated = prepare_thermal(steady, info, groups, physics, params.thermal, flows, logs, params.ranks)
     else:
         write_steady_case(steady, groups, physics, flows, ranks=params.ranks)
     walls["case_write"] += time.perf_counter() - started
 
+    def balance(averaged_after: int | None) -> float | None:
+        return energy_balance(steady, info, heated.sources, params.thermal, averaged_after)["closure_error"]
+
     monitor = ConvergenceMonitor(params.convergence, steady / "postProcessing/monitor_U/0/U" if monitor_names else None,
-                                 monitor_names, params.iterations)
-    application = THERMAL_APPLICATION if sources is not None else "simpleFoam"
+                                 monitor_names, params.iterations, balance=balance if heated is not None and heated.sources else None)
+    application = THERMAL_APPLICATION if heated is not None else "simpleFoam"
     simple_log = _run(application, steady, logs, params.ranks, progress, params.iterations, (0.0, 0.6),
                       stop_when=monitor)
     convergence = monitor.record(simple_log)
@@ -298,8 +301,8 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
     for leftover in (steady / steady_time).glob("*Mean"):
         leftover.unlink()
     averaged = monitor.uses_average(simple_log)
-    energy = energy_balance(steady, info, sources, params.thermal, average_start if averaged else None) \
-        if sources is not None else None
+    energy = energy_balance(steady, info, heated.sources, params.thermal, average_start if averaged else None,
+                            heated.temperatures()) if heated is not None else None
     supply_flow = sum(abs(_last_flow(steady, p.id)) for p in info.patches if p.group == "inlet")
     outlet_flow = {p.id: _last_flow(steady, p.id) for p in info.patches if p.group == "outlet"}
     tau = info.volume_m3 / supply_flow
@@ -343,7 +346,7 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
         "simple_iteration_cap": params.iterations, "convergence": convergence.model_dump(),
         "supply_bc": params.supply_bc, "vents": vent_records(steady, info),
         "age_field": {k: v for k, v in age.items() if k != "cells"} if age is not None else None,
-        "physics": "thermal" if sources is not None else "isothermal", "energy_balance": energy,
+        "physics": "thermal" if heated is not None else "isothermal", "energy_balance": energy,
         "steady_application": application,
         "final_residuals": simple_log.final_residuals, "scalar_dt_s": None if adaptive else dt, "scalar_end_time_s": end_time,
         "scalar_first_dt_s": dt, "scalar_max_dt_s": max_dt if adaptive else dt,

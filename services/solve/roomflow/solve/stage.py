@@ -9,7 +9,7 @@ from roomflow.solve.solve_case import SolveParams
 from roomflow.core.stages import StageContext, stage
 
 
-@stage("solve", version="6", params=SolveParams, inputs={"case": "meshed case folder from the mesh stage"},
+@stage("solve", version="7", params=SolveParams, inputs={"case": "meshed case folder from the mesh stage"},
        outputs={"results": "folder: case_info.json, probes.csv, volume_average.csv, outlet_flux.csv, "
                            "slice_horizontal.csv, slice_vertical.csv (x y z Ux Uy Uz age_s), residuals.csv, "
                            "fields/ (solved U p nut k epsilon age, gzipped); no logs or timings: its bytes, "

@@ -6,6 +6,15 @@ table 1 (rates of heat gain from occupants of conditioned spaces): seated, very 
 about 70 W sensible; standing, light work about 75 W sensible (the latent part does not heat the
 air). Each occupant's heat goes into the air cells of its body's bounding box grown by
 ``heat_box_margin_m``.
+
+Initial state and Boussinesq reference: the well-mixed equilibrium temperature
+``T_mix = T_supply + Q / (rho cp V_supply)`` (Q: the sources' sensible heat, W; V_supply: the
+imposed supply flow, m^3/s; both known before the solve). With adiabatic walls the steady exhaust
+air leaves at exactly T_mix whatever the room's stratification, so the solve starts from the
+temperature it ends near instead of flushing an arbitrary room temperature out (the classroom
+still exhausted 21.7 C of its initial 22 C after 200 iterations against 20.2 C at equilibrium),
+and T_ref = T_mix keeps rho_k = 1 - beta (T - T_ref) centred on the room's mean air
+(beta = 1 / T_mix).
 """
 
 from __future__ import annotations
@@ -13,7 +22,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from pydantic import Field
+from pydantic import BaseModel, Field
 
 from roomflow.core.contracts.case import CaseInfo
 from roomflow.core.errors import InputError
@@ -31,7 +40,9 @@ class ThermalParams(StageParams):
 
     enabled: bool = Field(default=False, description="solve the buoyant (Boussinesq) flow instead of the isothermal one")
     supply_temperature_c: float = Field(default=18.0, ge=-30, le=60, description="supply air temperature, C")
-    room_temperature_c: float = Field(default=22.0, ge=-30, le=60, description="initial room air and T_ref, C")
+    room_temperature_c: float | None = Field(
+        default=None, ge=-30, le=60, description="initial room air and Boussinesq T_ref, C; None: the well-mixed "
+                                                 "equilibrium T_mix = T_supply + Q / (rho cp V_supply)")
     seated_heat_w: float = Field(default=70.0, ge=0, description="sensible heat per seated occupant (very light work), W")
     standing_heat_w: float = Field(default=75.0, ge=0, description="sensible heat per standing occupant (light work), W")
     heat_box_margin_m: float = Field(default=0.1, gt=0, description="heat goes into the air within this of the body box, m")
@@ -53,10 +64,44 @@ def heat_sources(info: CaseInfo, params: ThermalParams) -> list[HeatSource]:
     return sources
 
 
+def mixed_temperature_c(supply_temperature_c: float, heat_w: float, supply_flow_m3s: float) -> float:
+    """Well-mixed equilibrium (= steady exhaust) temperature, C: T_supply + Q / (rho cp V_supply)."""
+    if supply_flow_m3s <= 0:
+        raise InputError(f"thermal solve with a supply flow of {supply_flow_m3s:g} m^3/s: the heat has nowhere to go",
+                         hint="give the supply vents a flow (flow_lps) or a velocity")
+    return supply_temperature_c + heat_w / (RHO * CP * supply_flow_m3s)
+
+
+def supply_flow_m3s(groups: PatchGroups, info: CaseInfo) -> float:
+    """The supply flow imposed on the solve, m^3/s: each inlet's flow, or |velocity_z| x nominal
+    area where the inlet is velocity-driven (then the meshed area decides the real flow)."""
+    areas = {p.id: p.area_m2 for p in info.patches}
+    return sum(i.flow_m3s if i.flow_m3s is not None else abs(i.velocity[2]) * areas[i.name] for i in groups.inlets)
+
+
+class ThermalCase(BaseModel):
+    """What :func:`prepare_thermal` set up: the sources and the temperatures the solve starts from."""
+
+    sources: list[HeatSource]
+    supply_flow_m3s: float = Field(description="imposed supply flow, m^3/s")
+    mixed_temperature_c: float = Field(description="well-mixed equilibrium T_mix, C")
+    initial_temperature_c: float = Field(description="initial internal T, C (T_mix unless room_temperature_c is given)")
+    reference_temperature_c: float = Field(description="Boussinesq T_ref, C (= the initial temperature)")
+
+    @property
+    def heat_w(self) -> float:
+        return sum(s.watts for s in self.sources)
+
+    def temperatures(self) -> dict:
+        """The energy-balance record's temperature and flow entries."""
+        return {"mixed_temperature_c": self.mixed_temperature_c, "initial_temperature_c": self.initial_temperature_c,
+                "reference_temperature_c": self.reference_temperature_c, "supply_flow_m3s": self.supply_flow_m3s}
+
+
 def prepare_thermal(steady: Path, info: CaseInfo, groups: PatchGroups, physics: PhysicsParams, params: ThermalParams,
-                    functions: dict, logs: Path, ranks: int) -> list[HeatSource]:
-    """Heat-source cellZones (topoSet), the buoyant case and its fvOptions in ``steady``; adds the
-    T-flux function objects of every vent to ``functions``; returns the sources."""
+                    functions: dict, logs: Path, ranks: int) -> ThermalCase:
+    """Heat-source cellZones (topoSet), the buoyant case (initial T and T_ref: T_mix unless given)
+    and its fvOptions in ``steady``; adds the T-flux function objects of every vent to ``functions``."""
     if info.snapped:
         raise InputError(f"--thermal on configuration {info.configuration!r}: its mesh is snapped to furniture/people; "
                          "buoyantBoussinesqSimpleFoam diverges there even with gravity off and no heat (it rebuilds U "
@@ -65,7 +110,10 @@ def prepare_thermal(steady: Path, info: CaseInfo, groups: PatchGroups, physics: 
                          hint="mesh with snap=false (castellated cells: --param mesh.snap=false / mesh params "
                               "{\"snap\": false}), which the buoyant solve runs on")
     sources = heat_sources(info, params)
-    setup = ThermalSetup(supply_temperature_c=params.supply_temperature_c, room_temperature_c=params.room_temperature_c)
+    flow = supply_flow_m3s(groups, info)
+    mixed = mixed_temperature_c(params.supply_temperature_c, sum(s.watts for s in sources), flow)
+    initial = mixed if params.room_temperature_c is None else params.room_temperature_c
+    setup = ThermalSetup(supply_temperature_c=params.supply_temperature_c, room_temperature_c=initial)
     if sources:
         write_foam_file(steady / "system/topoSetDict", heat_zone_topo_set(sources))
         run_foam_app("topoSet", steady, [], log_path=logs / "log.topoSet.heat")
@@ -79,14 +127,16 @@ def prepare_thermal(steady: Path, info: CaseInfo, groups: PatchGroups, physics: 
     write_buoyant_case(steady, groups, physics, setup, functions, ranks=ranks)
     if sources:
         write_foam_file(steady / "system/fvOptions", heat_fv_options(sources))
-    return sources
+    return ThermalCase(sources=sources, supply_flow_m3s=flow, mixed_temperature_c=mixed, initial_temperature_c=initial,
+                       reference_temperature_c=initial)
 
 
 def energy_balance(steady: Path, info: CaseInfo, sources: list[HeatSource], params: ThermalParams,
-                   averaged_after: int | None = None) -> dict:
+                   averaged_after: int | None = None, temperatures: dict | None = None) -> dict:
     """Heat in (W) against the enthalpy the air carries out, rho cp sum over the vents of phi T
     (K m^3/s, outward positive) at the last iteration, or averaged over the iterations after
-    ``averaged_after`` (a time-averaged solve); walls are adiabatic, so the two match."""
+    ``averaged_after`` (a time-averaged solve); walls are adiabatic, so the two match once the
+    solve has settled. ``temperatures`` (:meth:`ThermalCase.temperatures`) join the record."""
     def value(name: str) -> float:
         table = function_object_table(steady, name, "surfaceFieldValue.dat")
         rows = table[table[:, 0] > averaged_after] if averaged_after is not None else table[-1:]
@@ -102,4 +152,4 @@ def energy_balance(steady: Path, info: CaseInfo, sources: list[HeatSource], para
             "closure_error": enthalpy_out / heat_in - 1 if heat_in else None,
             "supply_temperature_c": params.supply_temperature_c, "exhaust_temperature_c": exhaust_t,
             "occupants": len(sources), "rho_kg_m3": RHO, "cp_j_kgk": CP,
-            "averaged_iterations_after": averaged_after}
+            "averaged_iterations_after": averaged_after, **(temperatures or {})}
