@@ -50,6 +50,7 @@ def test_a_time_averaged_energy_balance_averages_the_window(tmp_path):
     table("heat_s1", [-flow * supply_t] * 200)
     table("heat_e1", [flow * supply_t + w / (RHO * CP) for w in swing])
     table("flow_e1", [flow] * 200)
+    table("flow_s1", [-flow] * 200)
     info = SimpleNamespace(patches=[SimpleNamespace(id="s1", group="inlet"), SimpleNamespace(id="e1", group="outlet")])
     sources = [SimpleNamespace(watts=70.0)]
     last = energy_balance(tmp_path, info, sources, ThermalParams())

@@ -109,3 +109,27 @@ def test_a_time_averaged_thermal_run_needs_the_window_balance():
     assert run(0.01).verdict == "time-averaged"
     closed_late = run(0.04)
     assert closed_late.verdict == "not converged" and "+4.0% over the averaged iterations" in closed_late.reason
+
+
+def test_the_balance_is_blind_to_the_iterate_s_continuity_error(tmp_path):
+    """Exhaust carries 5e-4 more air than the supply (a SIMPLE iterate's continuity error) at the
+    well-mixed temperature: the heat carried above the supply air is the 70 W put in; a kelvin
+    sum phi T would count 1.2 x 1006 x 2.25e-5 m^3/s x 292 K = 7.9 W more (+11 %)."""
+    from types import SimpleNamespace
+
+    from roomflow.solve.thermal import energy_balance
+
+    def table(name, value):
+        folder = tmp_path / "postProcessing" / name / "0"
+        folder.mkdir(parents=True)
+        (folder / "surfaceFieldValue.dat").write_text(f"# Time\tsum(phi)\n1\t{value!r}\n")
+
+    supply, exhaust = 0.045, 0.045 * (1 + 5e-4)
+    supply_k, mixed_k = 291.15, 291.15 + 70.0 / (RHO * CP * 0.045)
+    table("flow_s1", -supply), table("heat_s1", -supply * supply_k)
+    table("flow_e1", exhaust), table("heat_e1", exhaust * mixed_k)
+    info = SimpleNamespace(patches=[SimpleNamespace(id="s1", group="inlet"), SimpleNamespace(id="e1", group="outlet")])
+    energy = energy_balance(tmp_path, info, [SimpleNamespace(watts=70.0)], ThermalParams())
+    assert energy["closure_error"] == pytest.approx(0.0, abs=1e-3)
+    assert energy["net_vent_flow_fraction"] == pytest.approx(5e-4)
+    assert energy["exhaust_temperature_c"] == pytest.approx(mixed_k - 273.15)

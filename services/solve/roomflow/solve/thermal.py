@@ -27,8 +27,8 @@ from pydantic import BaseModel, Field
 from roomflow.core.contracts.case import CaseInfo
 from roomflow.core.errors import InputError
 from roomflow.core.foam import PatchGroups, PhysicsParams, patch_flux_function, run_foam_app, write_foam_file
-from roomflow.core.foam_thermal import (CP, RHO, HeatSource, ThermalSetup, heat_fv_options, heat_zone_topo_set,
-                                        write_buoyant_case)
+from roomflow.core.foam_thermal import (CP, KELVIN, RHO, HeatSource, ThermalSetup, heat_fv_options,
+                                        heat_zone_topo_set, write_buoyant_case)
 from roomflow.core.params import StageParams
 from roomflow.solve.fields import function_object_table
 
@@ -133,23 +133,32 @@ def prepare_thermal(steady: Path, info: CaseInfo, groups: PatchGroups, physics: 
 
 def energy_balance(steady: Path, info: CaseInfo, sources: list[HeatSource], params: ThermalParams,
                    averaged_after: int | None = None, temperatures: dict | None = None) -> dict:
-    """Heat in (W) against the enthalpy the air carries out, rho cp sum over the vents of phi T
-    (K m^3/s, outward positive) at the last iteration, or averaged over the iterations after
-    ``averaged_after`` (a time-averaged solve); walls are adiabatic, so the two match once the
-    solve has settled. ``temperatures`` (:meth:`ThermalCase.temperatures`) join the record."""
+    """Heat in (W) against the sensible heat the air carries out, rho cp sum over the vents of
+    phi (T - T_supply) (outward positive) at the last iteration, or averaged over the iterations
+    after ``averaged_after`` (a time-averaged solve); walls are adiabatic, so the two match once the
+    solve has settled. ``temperatures`` (:meth:`ThermalCase.temperatures`) join the record.
+
+    Why relative to the supply temperature: rho cp sum phi T in kelvin adds rho cp T (sum phi),
+    the SIMPLE iterate's continuity error at the vents times ~293 K; a net vent flow of 1e-4 of the
+    supply is then 2-3 % of 1-2 K of heating (the classroom's iterates swing 1e-4-1e-3: +-20 %).
+    With continuity met the reference cancels; ``net_vent_flow_fraction`` records that error."""
     def value(name: str) -> float:
         table = function_object_table(steady, name, "surfaceFieldValue.dat")
         rows = table[table[:, 0] > averaged_after] if averaged_after is not None else table[-1:]
         return float((rows if len(rows) else table[-1:])[:, 1].mean())
 
-    carried = sum(value(f"heat_{p.id}") for p in info.patches)
+    supply_k = params.supply_temperature_c + KELVIN
+    flows = {p.id: value(f"flow_{p.id}") for p in info.patches}
+    carried = {p.id: value(f"heat_{p.id}") - supply_k * flows[p.id] for p in info.patches}  # K m^3/s above supply
     heat_in = sum(source.watts for source in sources)
-    enthalpy_out = RHO * CP * carried
-    exhausts = [p for p in info.patches if p.group == "outlet"]
-    flow = sum(abs(value(f"flow_{p.id}")) for p in exhausts)
-    exhaust_t = sum(value(f"heat_{p.id}") for p in exhausts) / flow - 273.15 if flow else None
+    enthalpy_out = RHO * CP * sum(carried.values())
+    exhausts = [p.id for p in info.patches if p.group == "outlet"]
+    supplied = -sum(f for name, f in flows.items() if name not in exhausts)
+    flow = sum(abs(flows[name]) for name in exhausts)
+    exhaust_t = params.supply_temperature_c + sum(carried[name] for name in exhausts) / flow if flow else None
     return {"heat_in_w": heat_in, "enthalpy_out_w": enthalpy_out,
             "closure_error": enthalpy_out / heat_in - 1 if heat_in else None,
             "supply_temperature_c": params.supply_temperature_c, "exhaust_temperature_c": exhaust_t,
+            "net_vent_flow_fraction": sum(flows.values()) / supplied if supplied else None,
             "occupants": len(sources), "rho_kg_m3": RHO, "cp_j_kgk": CP,
             "averaged_iterations_after": averaged_after, **(temperatures or {})}
