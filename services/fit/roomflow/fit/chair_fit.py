@@ -15,6 +15,11 @@ hidden behind a table, or not reconstructed), the chair borrows the yaw its near
 a facing of their own were fitted to (rows face one way; flag ``facing_from_neighbours``), else it
 is flagged ``facing_unclear``; and its ICP starts put the template's backrest on the seen backrest
 (not the template's centroid on it, which starts the seat 15-20 cm off and lets ICP slide).
+
+The fit stage decides facings first from each chair's points and its row (roomflow.fit.facing) and
+hands them in as ``decided``: such a facing is kept even when every start facing that way slid off
+the points (then the chair is placed with its backrest on the seen one, flagged ``icp_diverged``),
+since a backrest alone fits about as well either way round.
 """
 
 from __future__ import annotations
@@ -105,12 +110,17 @@ def backrest_centroid(points: np.ndarray, floor_z: float, band: float) -> tuple[
     return (float(high[:, 0].mean()), float(high[:, 1].mean())) if len(high) >= 10 else None
 
 
-def _choose(results, prior: float | None, window: float, centre=None, max_shift: float = float("inf")):
+def _choose(results, prior: float | None, window: float, centre=None, max_shift: float = float("inf"),
+            keep_facing: bool = False):
     """Best score among candidates facing within ``window`` of the prior and staying within
-    ``max_shift`` m of the points' footprint ``centre`` (relaxed in that order when none does)."""
+    ``max_shift`` m of the points' footprint ``centre`` (relaxed in that order when none does; with
+    ``keep_facing`` the shift is relaxed first: a facing decided by the row outranks where ICP slid)."""
     near = [r for r in results if centre is None or math.dist(r.position[:2], centre) <= max_shift]
+    facing = [r for r in results if prior is None or angle_difference_deg(r.yaw_deg, prior) <= window]
+    if keep_facing and facing:
+        return max([r for r in facing if r in near] or facing, key=lambda r: r.score)
     pool = near or results
-    allowed = [r for r in pool if prior is None or angle_difference_deg(r.yaw_deg, prior) <= window]
+    allowed = [r for r in pool if r in facing]
     return max(allowed or pool, key=lambda r: r.score)
 
 
@@ -135,17 +145,24 @@ def neighbour_facing(centre: tuple[float, float], clear: list[tuple[tuple[float,
 
 
 def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize, floor_z: float,
-              settings: ChairFitSettings = ChairFitSettings(), fallback_prior: float | None = None) -> Placement:
+              settings: ChairFitSettings = ChairFitSettings(), fallback_prior: float | None = None,
+              decided: tuple[float, str] | None = None) -> Placement:
     """Best template and upright pose for one chair's points.
 
     Coarse starts (8 yaws, coarse ICP only, on a 2x coarser target and a quarter of the template
     points) run for every template; the template and start with the best score (respecting the
-    facing prior) get the 8 fine starts with the full ICP."""
+    facing prior) get the 8 fine starts with the full ICP. ``decided`` = (yaw deg, source) from
+    roomflow.fit.facing replaces the chair's own prior: source "own" is its points' facing, any other
+    (its row's) counts as borrowed."""
     centre = fragment.footprint.centre
     target = prepare_target(fragment.points, settings.voxel_m, settings.normal_radius_m)
     coarse_target = prepare_target(fragment.points, 2 * settings.voxel_m, 2 * settings.normal_radius_m)
-    prior = facing_prior(fragment.points, floor_z, nominal, settings.backrest_band, settings.prior_min_offset)
-    borrowed = fallback_prior if prior is None else None
+    if decided is not None:
+        prior = decided[0] if decided[1] == "own" else None
+        borrowed = decided[0] if decided[1] != "own" else None
+    else:
+        prior = facing_prior(fragment.points, floor_z, nominal, settings.backrest_band, settings.prior_min_offset)
+        borrowed = fallback_prior if prior is None else None
     # no facing of its own: the seat is not seen, the points are mostly the backrest, so every start
     # puts the template's backrest on the seen one (not the template's centroid on the backrest)
     seen_backrest = backrest_centroid(fragment.points, floor_z, settings.backrest_band) if prior is None else None
@@ -163,7 +180,7 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
                   for yaw in coarse_yaws]
         candidates.extend((r.yaw_deg, r.fitness) for r in coarse)
         chosen = _choose(coarse, prior if prior is not None else borrowed, settings.prior_window_deg,
-                         centre, settings.max_shift_m)
+                         centre, settings.max_shift_m, keep_facing=decided is not None)
         if best is None or chosen.score > best[1].score:
             best = (template_id, chosen, template_points, anchor)
     template_id, best_coarse, template_points, anchor = best
@@ -176,15 +193,20 @@ def fit_chair(fragment: Fragment, template_ids: list[str], nominal: NominalSize,
             for offset in offsets]
     candidates.extend((r.yaw_deg, r.fitness) for r in fine)
     final = _choose(fine, prior if prior is not None else borrowed, settings.prior_window_deg,
-                    centre, settings.max_shift_m)
+                    centre, settings.max_shift_m, keep_facing=decided is not None)
     extents = template_info(template_id).nominal_size
     flags = list(fragment.flags)
     position, yaw, fitness = final.position, final.yaw_deg, final.fitness
     if math.dist(final.position[:2], centre) > settings.max_shift_m:
         # every start slid off the points: the chair stays on its points (flagged), not where ICP went
         facing = prior if prior is not None else borrowed
-        position = (float(centre[0]), float(centre[1]), float(floor_z))
         yaw = facing if facing is not None else final.yaw_deg
+        position = (float(centre[0]), float(centre[1]), float(floor_z))
+        if anchor is not None and facing is not None:
+            # only the backrest is seen: the template's backrest goes on it, the seat in front of it
+            rotation = upright_matrix(yaw, (0.0, 0.0, 0.0))[:2, :2]
+            xy = np.asarray(seen_backrest) - rotation @ np.asarray(anchor)
+            position = (float(xy[0]), float(xy[1]), float(floor_z))
         fitness = fitness_of(template_points, upright_matrix(yaw, position), target, settings.fit_distance_m)
         flags += ["low_confidence", "icp_diverged"]
     elif final.fitness < settings.tau_fit:

@@ -26,6 +26,7 @@ from roomflow.core.params import StageParams
 from roomflow.fit.chair_fit import ChairFitSettings, Placement, facing_prior, fit_chair, neighbour_facing
 from roomflow.fit.cross_category import share_on_tables, table_surface_tree
 from roomflow.fit.duplicates import merge_tier_duplicates
+from roomflow.fit.facing import Facing, decide_facings
 from roomflow.fit.fragments import Fragment
 from roomflow.fit.healing import fits_one_object, heal
 from roomflow.fit.instances_io import CategoryInstances
@@ -78,6 +79,12 @@ class FitParams(StageParams):
     min_top_ratio: dict[str, float] = Field(default={"chair": 0.4, "table": 0.5},
                                             description="per category: an object's top must reach this x nominal "
                                                         "height above its floor (else a floor patch, dropped)")
+    row_facing: bool = Field(default=True, description=(
+        "decide a chair's front/back from its row where its own points leave it open (a backrest seen "
+        "without its seat): roomflow.fit.facing; off: the chair's own prior, else its neighbours' yaws"))
+    row_confirms_min: int = Field(default=2, ge=0, description=(
+        "a chair from recovered points whose fit is not confident is kept (flagged in_row, low_confidence) "
+        "when its row holds at least this many other chairs the instance stage found; 0: dropped as before"))
     merge_tier_duplicates: bool = Field(default=True, description="merge stacked seat/back parts (tiers)")
     duplicate_max_gap_m: float = Field(default=0.25, gt=0, description="m")
     max_iterations: int = Field(default=500, ge=1, description="K_icp, ICP iterations per start")
@@ -240,16 +247,28 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
               if share_on_tables(f.points, surfaces, params.on_table_distance_m) < params.on_table_share]
     report.steps["chair_on_table_dropped"] = len(chair_fragments) - len(chairs)
     floors = [_floor_for(fragment, shell) for fragment in chairs]
-    priors = [facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band, chair_settings.prior_min_offset)
-              for f, z in zip(chairs, floors)]
-    # chairs that show their own facing first: the others borrow the yaws those fitted to (rows face one way)
-    items = sorted(zip(chairs, floors, priors), key=lambda item: item[2] is None)
+    # front/back from each chair's points where they show it, else from its row (roomflow.fit.facing)
+    facings = (decide_facings(chairs, floors, chair_nominal.short) if params.row_facing
+               else [Facing(None, "open")] * len(chairs))
+    report.steps["chair_facing"] = {source: sum(f.source == source for f in facings)
+                                    for source in ("own", "row", "room", "open")}
+    priors = [(facing.yaw_deg, facing.source) if facing.yaw_deg is not None
+              else facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band,
+                                chair_settings.prior_min_offset)
+              for f, z, facing in zip(chairs, floors, facings)]
+    in_row = in_confirmed_row(chairs, facings, params.row_confirms_min, chair_nominal.long)
+    # chairs with a facing first: the open ones borrow the yaws those fitted to (rows face one way)
+    items = sorted(zip(chairs, floors, priors, in_row), key=lambda item: item[2] is None)
     items = progress.track(items, desc="fitting chairs") if progress is not None else items
     clear: list[tuple[tuple[float, float], float]] = []
     chair_started = time.perf_counter()
-    for fragment, floor_z, prior in items:
+    for fragment, floor_z, prior, row_member in items:
+        decided = prior if isinstance(prior, tuple) else None
         fallback = neighbour_facing(fragment.footprint.centre, clear) if prior is None else None
-        placement = fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings, fallback)
+        placement = fit_chair(fragment, params.chair_templates, chair_nominal, floor_z, chair_settings, fallback,
+                              decided=decided)
+        if row_member and "recovered" in placement.flags:
+            placement.flags = sorted({*placement.flags, "in_row"})
         if prior is not None and "low_confidence" not in placement.flags:
             clear.append((fragment.footprint.centre, placement.yaw_deg))
         placements.append(placement)
@@ -278,9 +297,39 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
 
 
 def _unconfirmed(placement: Placement, params: FitParams) -> bool:
-    """An object built from recovered points whose fit is not confident, in a category not kept for review."""
+    """An object built from recovered points whose fit is not confident, in a category not kept for review,
+    and (chairs) not standing in a row of chairs from the instance stage (flag ``in_row``)."""
     return ("recovered" in placement.flags and "low_confidence" in placement.flags
-            and placement.category not in params.keep_unconfirmed)
+            and "in_row" not in placement.flags and placement.category not in params.keep_unconfirmed)
+
+
+def in_confirmed_row(chairs: list[Fragment], facings: list[Facing], min_confirmed: int,
+                     chair_width_m: float) -> list[bool]:
+    """Per chair: its row (roomflow.fit.facing) faces one way and holds at least ``min_confirmed`` OTHER
+    chairs that the instance stage found (not 'recovered'), and no chair of the row (found, or a larger
+    recovered one already taken) lies within half ``chair_width_m`` of it along the row: a recovered
+    backrest in line with them is a chair of that row, not a stray piece or a part of another chair
+    (``min_confirmed`` 0: never)."""
+    result = [False] * len(chairs)
+    if min_confirmed <= 0:
+        return result
+    taken: dict[int, list[np.ndarray]] = {}
+    for fragment, facing in zip(chairs, facings):
+        if facing.row is not None and "recovered" not in fragment.flags:
+            taken.setdefault(facing.row, []).append(np.asarray(fragment.footprint.centre))
+    found = {row: len(centres) for row, centres in taken.items()}
+    for index in sorted(range(len(chairs)), key=lambda i: -len(chairs[i])):
+        fragment, facing = chairs[index], facings[index]
+        if ("recovered" not in fragment.flags or facing.yaw_deg is None
+                or found.get(facing.row, 0) < min_confirmed):
+            continue
+        yaw = math.radians(facing.yaw_deg)
+        along = np.array([-math.sin(yaw), math.cos(yaw)])
+        centre = np.asarray(fragment.footprint.centre)
+        if min(abs(float((c - centre) @ along)) for c in taken[facing.row]) >= 0.5 * chair_width_m:
+            result[index] = True
+            taken[facing.row].append(centre)
+    return result
 
 
 def _objects(placements: list[Placement], shell: RoomShell) -> list[SceneObject]:

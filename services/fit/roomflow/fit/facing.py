@@ -1,0 +1,192 @@
+"""Front/back of chairs from their points and from the row they stand in (METHOD.md step 10, past its
+180-degree failure).
+
+A chair's points fix its axis well (the backrest is a bar: the chair faces along the bar's normal)
+but often not which way along it: a stereo cloud of a classroom sees the backrests and rarely the seats
+(hidden under the tables, or thin strips seen obliquely). So facing is decided in two parts:
+
+1. Axis: the normal of the backrest band's minimum-area rectangle (``axis_from_backrest``) when the
+   band is a bar (long side >= ``min_bar_m``, long/short >= ``min_elongation``); else no axis.
+2. Sign, from this chair's own evidence where its points show it: the vector from the backrest to
+   the footprint centre, or else to the seat and leg points below the band
+   (roomflow.fit.chair_fit.facing_prior), projected on the axis. It is *clear* when the projection
+   is at least ``clear_offset`` x the nominal depth and within ``max_tilt_deg`` of the axis; a
+   smaller one (a few stray points below a backrest) is only a vote.
+3. Rows: chairs whose axes are parallel (within ``row_angle_deg``) and whose centres lie on one line
+   across their axes (within ``row_offset_m``, neighbours at most ``row_gap_m`` apart) form a row; a
+   row faces one way. A chair without a clear sign of its own takes its row's: the sum of its members'
+   votes (projection x points below the band, capped), when that sum is clearly one-sided
+   (``min_agreement``). A row without votes takes the facing every decided row parallel to it agrees on
+   (a classroom's rows face the front), else the chair's facing stays open.
+
+A chair with a clear sign of its own keeps it even against its row (a chair turned round), so the
+context only decides what the points leave open. Angles are degrees, the room frame's yaw (0 = +x,
+counter-clockwise), the facing being the chair's object +x.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from roomflow.fit.fragments import Fragment, oriented_footprint
+
+
+@dataclass(frozen=True)
+class FacingSettings:
+    """Thresholds (metres, degrees, fractions of the nominal depth)."""
+
+    backrest_band: float = 0.35  # top share of the chair's height holding the backrest
+    min_bar_m: float = 0.25
+    min_elongation: float = 1.6
+    clear_offset: float = 0.2  # x nominal depth: a seat this far in front of the backrest decides alone
+    min_vote_offset: float = 0.04  # x nominal depth: smaller projections are no vote
+    max_tilt_deg: float = 50.0
+    row_angle_deg: float = 20.0
+    row_offset_m: float = 0.3
+    row_gap_m: float = 1.5
+    min_agreement: float = 0.6
+
+
+@dataclass
+class Facing:
+    """A chair's facing decision: yaw (deg) or None, where it came from, and its row (index or None).
+
+    ``source`` is "own" (its points), "row" (its row's votes), "room" (rows parallel to its own) or
+    "open" (nothing decides; the chair fitting may still borrow from neighbours)."""
+
+    yaw_deg: float | None
+    source: str
+    row: int | None = None
+
+
+@dataclass
+class _Evidence:
+    centre: np.ndarray
+    normal: np.ndarray | None  # unit xy, canonical sign (see _canonical)
+    vote: float  # signed along ``normal``, weighted
+    clear: bool
+
+
+def axis_from_backrest(points: np.ndarray, floor_z: float, band: float, min_bar_m: float,
+                       min_elongation: float) -> np.ndarray | None:
+    """Unit xy normal of the backrest bar (either sign), or None when the band is no bar."""
+    heights = points[:, 2] - floor_z
+    high = points[heights >= (1 - band) * np.percentile(heights, 98), :2]
+    if len(high) < 10:
+        return None
+    footprint = oriented_footprint(high)
+    if footprint.long < min_bar_m or footprint.long < min_elongation * max(footprint.short, 1e-6):
+        return None
+    ax, ay = footprint.long_axis
+    return np.array([-ay, ax])
+
+
+def _canonical(normal: np.ndarray) -> np.ndarray:
+    """The normal turned into the half-plane [-90, 90) deg, so parallel axes compare by sign."""
+    angle = math.atan2(normal[1], normal[0])
+    return normal if -math.pi / 2 <= angle < math.pi / 2 else -normal
+
+
+def _evidence(fragment: Fragment, floor_z: float, depth_m: float, settings: FacingSettings) -> _Evidence:
+    points = fragment.points
+    centre = np.asarray(fragment.footprint.centre, dtype=np.float64)
+    normal = axis_from_backrest(points, floor_z, settings.backrest_band, settings.min_bar_m, settings.min_elongation)
+    if normal is None:
+        return _Evidence(centre, None, 0.0, False)
+    normal = _canonical(normal)
+    heights = points[:, 2] - floor_z
+    high_mask = heights >= (1 - settings.backrest_band) * np.percentile(heights, 98)
+    backrest = points[high_mask, :2].mean(axis=0)
+    low = points[~high_mask, :2]
+    best_vote, clear = 0.0, False
+    candidates = [(centre - backrest, 1.0)]
+    if len(low):
+        candidates.append((low.mean(axis=0) - backrest, min(1.0, len(low) / 100.0)))
+    for vector, weight in candidates:
+        length = float(np.linalg.norm(vector))
+        along = float(vector @ normal)
+        if length == 0 or abs(along) < settings.min_vote_offset * depth_m:
+            continue
+        if math.degrees(math.acos(min(1.0, abs(along) / length))) > settings.max_tilt_deg:
+            continue
+        vote = along * weight
+        if abs(vote) > abs(best_vote):
+            best_vote = vote
+        clear = clear or (abs(along) >= settings.clear_offset * depth_m and weight >= 0.3)
+    return _Evidence(centre, normal, best_vote, clear)
+
+
+def _rows(evidence: list[_Evidence], settings: FacingSettings) -> list[int | None]:
+    """Row index per chair (None: no axis), by single linkage of parallel, in-line neighbours."""
+    index = [i for i, e in enumerate(evidence) if e.normal is not None]
+    parent = {i: i for i in index}
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    cos_limit = math.cos(math.radians(settings.row_angle_deg))
+    for a_pos, a in enumerate(index):
+        for b in index[a_pos + 1:]:
+            ea, eb = evidence[a], evidence[b]
+            if abs(float(ea.normal @ eb.normal)) < cos_limit:
+                continue
+            step = eb.centre - ea.centre
+            if np.linalg.norm(step) > settings.row_gap_m:
+                continue
+            across = max(abs(float(step @ ea.normal)), abs(float(step @ eb.normal)))
+            if across <= settings.row_offset_m:
+                parent[root(a)] = root(b)
+    roots = sorted({root(i) for i in index})
+    number = {r: k for k, r in enumerate(roots)}
+    return [number[root(i)] if e.normal is not None else None for i, e in enumerate(evidence)]
+
+
+def decide_facings(fragments: list[Fragment], floors: list[float], depth_m: float,
+                   settings: FacingSettings = FacingSettings()) -> list[Facing]:
+    """One Facing per chair fragment (``floors``: the floor z under each, m; ``depth_m``: nominal depth)."""
+    evidence = [_evidence(f, z, depth_m, settings) for f, z in zip(fragments, floors)]
+    rows = _rows(evidence, settings)
+    row_sign: dict[int, float] = {}
+    row_normal: dict[int, np.ndarray] = {}
+    for row in {r for r in rows if r is not None}:
+        members = [i for i, r in enumerate(rows) if r == row]
+        reference = evidence[members[0]].normal
+        signs = [np.sign(float(evidence[i].normal @ reference)) for i in members]
+        votes = [s * evidence[i].vote for s, i in zip(signs, members)]
+        normal = np.sum([s * evidence[i].normal for s, i in zip(signs, members)], axis=0)
+        row_normal[row] = normal / np.linalg.norm(normal)
+        total = sum(abs(v) for v in votes)
+        if total > 0 and abs(sum(votes)) >= settings.min_agreement * total:
+            row_sign[row] = float(np.sign(sum(votes)))
+    # rows without votes: the facing all decided parallel rows agree on
+    cos_limit = math.cos(math.radians(settings.row_angle_deg))
+    room_sign: dict[int, float] = {}
+    for row, normal in row_normal.items():
+        if row in row_sign:
+            continue
+        agreeing = [row_sign[other] * float(np.sign(row_normal[other] @ normal))
+                    for other in row_sign if abs(float(row_normal[other] @ normal)) >= cos_limit]
+        if agreeing and all(s == agreeing[0] for s in agreeing):
+            room_sign[row] = agreeing[0]
+    facings = []
+    for e, row in zip(evidence, rows):
+        if e.normal is None:
+            facings.append(Facing(None, "open", None))
+            continue
+        if e.clear:
+            direction = np.sign(e.vote) * e.normal
+            facings.append(Facing(math.degrees(math.atan2(direction[1], direction[0])) % 360.0, "own", row))
+            continue
+        sign, source = (row_sign[row], "row") if row in row_sign else (room_sign.get(row), "room")
+        if sign is None:
+            facings.append(Facing(None, "open", row))
+            continue
+        direction = sign * float(np.sign(e.normal @ row_normal[row])) * e.normal
+        facings.append(Facing(math.degrees(math.atan2(direction[1], direction[0])) % 360.0, source, row))
+    return facings
