@@ -12,13 +12,22 @@ from roomflow.core.contracts.loading import dump_model
 from roomflow.core.contracts.scene import MonitorPoint, Pose, RoomShell, Scene, SceneObject, VentPatch
 from roomflow.core.runner import PipelineSpec, run_pipeline
 from roomflow.core.store.folder import FolderStore
-from roomflow.editor.simulate import configuration_steps
+from roomflow.editor.simulate import NOT_CACHED, configuration_steps
 from roomflow.editor.source import resolve_source
 
 pytestmark = [pytest.mark.slow, pytest.mark.integration]
 
 MESH = {"preset": "coarse", "base_cell_m": 0.2}
 SOLVE = {"iterations": 30, "end_time_constants": 1.0, "steps_per_time_constant": 10}
+
+
+def servers_wait(condition, timeout_s: float) -> None:
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.2)
 
 
 def tiny_scene() -> Scene:
@@ -64,9 +73,19 @@ def test_simulate_in_the_page(run_dir: Path, chromium, open_editor) -> None:
     server = EditorServer(resolve_source(run_dir)).start_in_thread()
     try:
         page = open_editor(chromium, server.url)
-        page.locator('button[data-simulate="chairs"]').click()  # computed by the run: from the cache
         row = page.locator('#results tr[data-configuration="chairs"]')
-        row.wait_for(timeout=20_000)
+        row.wait_for(timeout=20_000)  # solved by the run: shown on opening, from the cache
+        assert page.locator("#results tbody tr").count() == 1
+
+        def empty_jobs():
+            return [job for job in server.simulator.jobs() if job.configuration == "empty"]
+
+        servers_wait(lambda: empty_jobs() and all(job.state in ("done", "failed") for job in empty_jobs()), 30)
+        # empty was never solved: its opening job answered "not cached" and meshed nothing
+        assert [(job.state, NOT_CACHED in job.error) for job in empty_jobs()] == [("failed", True)]
+        page.locator('button[data-simulate="chairs"]').click()  # computed by the run: from the cache
+        page.wait_for_function("document.getElementById('status').textContent.includes('chairs simulated')",
+                               timeout=20_000)
         assert "from the cache" in page.locator("#status").inner_text()
         cells = row.locator("td").all_inner_texts()
         assert cells[0] == "chairs" and float(cells[1]) > 0 and float(cells[4]) > 1  # t50 s, ACH

@@ -97,6 +97,10 @@ class SimulateRequest(_Body):
 
     configuration: str
     scene: Scene | None = Field(default=None, description="the page's scene (default: the saved one)")
+    cached_only: bool = Field(default=False, description=(
+        "answer from the stage cache only: when the configuration's mesh or solve is not cached the job fails "
+        "at once with 'not cached' instead of meshing and solving (the page asks this on opening, to show "
+        "the results `roomflow run` or an earlier Simulate computed)"))
 
 
 class DecayCurve(_Body):

@@ -261,7 +261,7 @@ class EditorApp:
         # the saved bytes when unchanged, so the stage cache sees exactly what `roomflow run` hashed
         scene_bytes = self.document.current_bytes() if scene == saved else (
             scene.model_dump_json(indent=1) + "\n").encode()
-        job = self.simulator.submit(scene_bytes, body.configuration)
+        job = self.simulator.submit(scene_bytes, body.configuration, cached_only=body.cached_only)
         from starlette.concurrency import run_in_threadpool
 
         job = await run_in_threadpool(self.simulator.wait, job.id, 0.5) or job

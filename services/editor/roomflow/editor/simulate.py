@@ -30,6 +30,15 @@ from roomflow.editor.source import CfdSettings
 
 log = logging.getLogger("roomflow.editor.simulate")
 
+#: a cached_only job's error when its mesh or solve would have to run
+NOT_CACHED = "not cached"
+#: the steps a cached_only job never runs (metrics, seconds, may)
+CACHED_ONLY_STAGES = ("mesh", "solve")
+
+
+class NotCached(Exception):
+    """A cached_only job met a mesh or solve step the store does not hold."""
+
 
 def configuration_steps(configuration: str, cfd: CfdSettings) -> list[Step]:
     """mesh-<name>, solve-<name> and a metrics step for that one configuration: the run's own step
@@ -70,6 +79,11 @@ class Simulator:
         while True:
             self._run(*self._queue.get())
 
+    def jobs(self) -> list[Job]:
+        """Every job so far, oldest first."""
+        with self._lock:
+            return list(self._jobs.values())
+
     def get(self, job_id: str) -> Job | None:
         with self._lock:
             job = self._jobs.get(job_id)
@@ -79,12 +93,14 @@ class Simulator:
         with self._lock:
             self._jobs[job_id] = self._jobs[job_id].model_copy(update=changes)
 
-    def submit(self, scene_bytes: bytes, configuration: str) -> Job:
+    def submit(self, scene_bytes: bytes, configuration: str, cached_only: bool = False) -> Job:
+        """Queue mesh -> solve -> metrics of ``configuration``; ``cached_only``: fail with NOT_CACHED
+        instead of meshing or solving what the store does not hold."""
         job = Job(id=uuid.uuid4().hex[:12], configuration=configuration, state="queued", progress=0.0,
                   message="queued")
         with self._lock:
             self._jobs[job.id] = job
-        self._queue.put((job.id, scene_bytes, configuration))
+        self._queue.put((job.id, scene_bytes, configuration, cached_only))
         return job
 
     def wait(self, job_id: str, timeout_s: float) -> Job | None:
@@ -111,7 +127,7 @@ class Simulator:
         return hit.model_copy(update={"job_id": stage_job.job_id, "run_id": stage_job.run_id, "cached": True,
                                       "wall_seconds": 0.0})
 
-    def _run(self, job_id: str, scene_bytes: bytes, configuration: str) -> None:
+    def _run(self, job_id: str, scene_bytes: bytes, configuration: str, cached_only: bool = False) -> None:
         steps = configuration_steps(configuration, self.cfd)
         index = {f"{step.id}": k for k, step in enumerate(steps)}
         done_cached: list[bool] = []
@@ -124,6 +140,11 @@ class Simulator:
         def executor(stage_job: StageJob) -> StageResult:
             step_id = stage_job.job_id.split("-", 1)[1]
             report(step_id, 0.0, "started")
+            if cached_only and stage_job.stage in CACHED_ONLY_STAGES:
+                hit = self._cached(stage_job)
+                if hit is None:
+                    raise NotCached(f"{step_id} is {NOT_CACHED}")
+                return hit
             if self.bus_executor is not None:
                 return self._cached(stage_job) or self.bus_executor(stage_job)
             return execute_job(stage_job, self.store, work_root=self.work_root, show_bar=False,
@@ -145,5 +166,9 @@ class Simulator:
                          row=result_row(report_model, configuration), curve=curve)
         except Exception as error:  # noqa: BLE001 - reported to the page as the job's error
             message = getattr(error, "message", None) or f"{type(error).__name__}: {error}"
-            log.warning("simulate %s failed: %s", configuration, message)
+            if cached_only and NOT_CACHED in message:
+                message = f"{configuration}: {NOT_CACHED} (Simulate computes it)"
+                log.info("simulate %s: %s", configuration, message)
+            else:
+                log.warning("simulate %s failed: %s", configuration, message)
             self._update(job_id, state="failed", message="failed", error=message)

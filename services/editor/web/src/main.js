@@ -386,6 +386,27 @@ async function simulate(name) {
   renderConfigurations();
 }
 
+/** On opening: the rows and curves of the configurations `roomflow run` (or an earlier Simulate) already
+ * solved, answered from the stage cache (cached_only: nothing is meshed or solved for this). */
+async function showCachedResults(names) {
+  let shown = 0;
+  for (const name of names) {
+    const response = await api("POST", "/api/simulate", { configuration: name, cached_only: true });
+    if (!response.ok) continue;
+    let job = await response.json();
+    while (job.state === "queued" || job.state === "running") {
+      await sleep(300);
+      job = await (await api("GET", `/api/jobs/${job.id}`)).json();
+    }
+    if (job.state === "done" && !app.results[name]) {
+      app.results[name] = { row: job.row, curve: job.curve };
+      shown += 1;
+      renderResults();
+    }
+  }
+  if (shown) status(`results of ${shown} configuration${shown > 1 ? "s" : ""} the run solved, from the cache`);
+}
+
 function configurationAction(kind) {
   const name = $("config-name").value.trim();
   const s = scene();
@@ -591,6 +612,7 @@ async function start() {
   performance.mark("roomflow:scene-built");
   renderResults();
   loadHistory();
+  showCachedResults(loaded.configurations.map((c) => c.name));
   const preview = await showCloud(early.preview);
   if (preview && preview.total > preview.count) await showCloud(api("GET", "/api/cloud"));
   app.ready = true;
