@@ -1,0 +1,101 @@
+"""Chair front/back from the row where a chair's own points leave it open (roomflow.fit.facing), and
+recovered backrests in line with a row kept as its chairs (fit_scene.in_confirmed_row)."""
+
+import numpy as np
+
+from roomflow.fit.facing import Facing, decide_facings
+from roomflow.fit.fragments import Fragment
+
+
+def _chair_points(x: float, y: float, yaw: float, seed: int) -> np.ndarray:
+    from roomflow.core import assets
+    from roomflow.core.contracts.scene import Pose, SceneObject
+
+    chair = SceneObject(id="c", category="chair", template_id="chair-four-leg",
+                        pose=Pose(position=(x, y, 0.0), yaw_deg=yaw), size=(0.45, 0.45, 0.85))
+    points = assets.sample_surface_points(assets.object_mesh(chair), 0.01, np.random.default_rng(seed))[0]
+    return points + np.random.default_rng(seed + 100).normal(0, 0.003, points.shape)
+
+
+def _fragment(points: np.ndarray, index: int, flags=()) -> Fragment:
+    return Fragment(points, np.zeros((len(points), 3), np.uint8), [index], list(flags))
+
+
+def _row(yaw: float = -90.0, y: float = 2.0, seen: tuple[int, ...] = (0,), count: int = 4, stray_at: int | None = None):
+    """A row of chairs along x facing ``yaw``: those in ``seen`` whole, the others their backrest top only
+    (z > 0.6 m: no seat, no legs); ``stray_at`` gets 40 stray points 30 cm to the side of its backrest,
+    below it (a streak of the stereo cloud), which turn its own seat-below-backrest reading sideways."""
+    fragments, truth = [], []
+    rng = np.random.default_rng(7)
+    for k in range(count):
+        x = 0.8 + 0.6 * k
+        points = _chair_points(x, y, yaw, k)
+        if k not in seen:
+            points = points[points[:, 2] > 0.6]
+        if k == stray_at:
+            points = np.vstack([points, rng.normal([x + 0.3, y + 0.2, 0.4], 0.01, size=(40, 3))])
+        fragments.append(_fragment(points, k))
+        truth.append((x, y, yaw))
+    return fragments, truth
+
+
+def _error(a: float, b: float) -> float:
+    return abs((a - b + 180) % 360 - 180)
+
+
+def test_backrest_only_chairs_take_their_rows_facing_and_strays_do_not_turn_them():
+    fragments, truth = _row(stray_at=2)
+    facings = decide_facings(fragments, [0.0] * len(fragments), 0.45)
+    assert facings[0].source == "own"
+    assert [f.source for f in facings[1:]] == ["row"] * 3
+    assert len({f.row for f in facings}) == 1
+    for facing, (_, _, yaw) in zip(facings, truth):
+        assert _error(facing.yaw_deg, yaw) < 8
+
+
+def test_a_row_without_votes_takes_the_facing_of_the_rows_parallel_to_it():
+    front, _ = _row(y=2.0, seen=(0, 1))
+    back, _ = _row(y=3.35, seen=())  # backrests only: nothing in this row says which way it faces
+    away, _ = _row(yaw=0.0, y=6.0, seen=(), count=3)  # a row across them stays open
+    fragments = front + back + away
+    facings = decide_facings(fragments, [0.0] * len(fragments), 0.45)
+    assert [f.source for f in facings[4:8]] == ["room"] * 4
+    assert all(_error(f.yaw_deg, -90.0) < 8 for f in facings[4:8])
+    assert [f.source for f in facings[8:]] == ["open"] * 3 and all(f.yaw_deg is None for f in facings[8:])
+
+
+def test_a_row_with_backrest_only_chairs_and_a_stray_streak_fits_facing_the_right_way():
+    """Through fit_scene: the chair with stray points beside its backrest faces the row's way (the old
+    prior read the streak as its seat and turned it 73 deg), and the other backrest-only chairs sit
+    with their backrest on the seen one (the streak still pulls its own chair's ICP ~15 cm sideways)."""
+    from roomflow.core.contracts.scene import RoomShell
+    from roomflow.fit.fit_scene import FitParams, fit_scene
+    from roomflow.fit.instances_io import CategoryInstances
+
+    fragments, truth = _row(stray_at=2)
+    scene, report = fit_scene({"chair": CategoryInstances("chair", fragments, 0.01)},
+                              RoomShell(size=(4.0, 4.0, 2.8)), FitParams())
+    chairs = sorted(scene.objects, key=lambda o: o.pose.position[0])
+    assert len(chairs) == 4 and report.steps["chair_facing"]["row"] == 3
+    for k, (chair, (x, y, yaw)) in enumerate(zip(chairs, truth)):
+        assert _error(chair.pose.yaw_deg, yaw) < 10, chair
+        assert k == 2 or np.hypot(chair.pose.position[0] - x, chair.pose.position[1] - y) < 0.08, chair
+
+
+def test_recovered_backrests_in_line_with_a_row_are_its_chairs_but_not_parts_of_found_ones():
+    from roomflow.fit.fit_scene import in_confirmed_row
+
+    def bar(x, n=300, y=2.2):
+        rng = np.random.default_rng(int(x * 100) + n)
+        return rng.uniform([x - 0.22, y - 0.02, 0.6], [x + 0.22, y + 0.02, 0.85], size=(n, 3))
+
+    found = [_fragment(bar(x), k) for k, x in enumerate((0.8, 1.4, 2.0))]
+    recovered = [_fragment(bar(2.6), 10, ["recovered"]),  # the row's fourth chair
+                 _fragment(bar(1.45, 100), 11, ["recovered"]),  # a piece of the found chair at 1.4
+                 _fragment(bar(3.22, 400), 12, ["recovered"]), _fragment(bar(3.18, 150), 13, ["recovered"])]
+    chairs = found + recovered
+    facings = [Facing(270.0, "row", 0)] * len(chairs)
+    kept = in_confirmed_row(chairs, facings, 2, 0.5)
+    assert kept == [False, False, False, True, False, True, False]  # of two at one place, the larger
+    assert not any(in_confirmed_row(chairs, [Facing(270.0, "row", 0)] * 3 + [Facing(270.0, "row", 1)] * 4, 2, 0.5))
+    assert not any(in_confirmed_row(chairs, facings, 0, 0.5))
