@@ -33,4 +33,16 @@ def test_report_shows_cached_stage_times(tmp_path: Path) -> None:
     summary = {"capture": "c", "out": "o", "run_id": "r", "stages": stages, "total_seconds": 2.0}
     page = render_html({"summary": summary, "backends": {}, "configurations": [], "metrics": None},
                        {"pictures": []})
-    assert "41.26 (cached)" in page and "41 s of stage time served from the cache" in page
+    assert "41.3 (cached)" in page and "41 s of stage time served from the cache" in page
+
+
+def test_report_numbers_are_rounded_with_units() -> None:
+    """Seconds to 0.1 s (whole above 100 s) and the t50 change in % (it printed 0.7746 s and -0.3077)."""
+    from roomflow.core.runs.report import _metrics_rows, _stage_seconds
+
+    assert _stage_seconds({"cached": False, "wall_seconds": 0.7746}) == "0.8"
+    assert _stage_seconds({"cached": False, "wall_seconds": 180.34}) == "180"
+    metrics = {"what_if": [{"configuration": "a", "monitor_id": "m", "t50_s": 96.85, "t80_s": 1, "t90_s": 2,
+                            "auc_s": 3, "c_star_end": 0.04, "mean_age_s": 150, "air_changes_per_hour": 20.6,
+                            "t50_change_vs_baseline": -0.3077}], "configurations": {}}
+    assert _metrics_rows(metrics)[0]["t50 vs baseline"] == "-30.8 %"

@@ -152,12 +152,21 @@ def _shell_rows(evaluation: dict[str, Any] | None) -> list[dict[str, Any]]:
              "tiers true / found": f"{shell['tiers_true']} / {shell['tiers_pred']}"}]
 
 
-def _stage_seconds(stage: dict[str, Any]) -> Any:
+def _seconds(value: float) -> str:
+    """Wall seconds to the digits that mean something: 0.1 s below 100 s, whole seconds above."""
+    return f"{value:.1f}" if value < 100 else f"{value:.0f}"
+
+
+def _stage_seconds(stage: dict[str, Any]) -> str:
     """A stage's seconds; a cached one shows the seconds it took when it ran, marked cached."""
     if stage["cached"]:
         original = stage.get("original_seconds")
-        return "cached" if original is None else f"{original:.4g} (cached)"
-    return stage["wall_seconds"]
+        return "cached" if original is None else f"{_seconds(original)} (cached)"
+    return _seconds(stage["wall_seconds"])
+
+
+def _percent_change(fraction: float | None) -> str | None:
+    return None if fraction is None else f"{fraction * 100:+.1f} %"
 
 
 def _headline(metrics: dict[str, Any] | None) -> str:
@@ -182,7 +191,7 @@ def _metrics_rows(metrics: dict[str, Any] | None) -> list[dict[str, Any]]:
             "configuration": row["configuration"], "monitor": row["monitor_id"],
             "t50 (s)": row["t50_s"], "t80 (s)": row["t80_s"], "t90 (s)": row["t90_s"], "AUC (s)": row["auc_s"],
             "C*(T)": row["c_star_end"], "mean age (s)": row["mean_age_s"], "ACH (1/h)": row["air_changes_per_hour"],
-            "t50 vs baseline": row.get("t50_change_vs_baseline"),
+            "t50 vs baseline": _percent_change(row.get("t50_change_vs_baseline")),
             "cells": configuration.get("cells"),
             "mass balance": "closes" if (configuration.get("mass_balance") or {}).get("closes") else "FAILS",
         })
