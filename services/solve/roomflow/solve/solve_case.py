@@ -286,7 +286,8 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
         return energy_balance(steady, info, heated.sources, params.thermal, averaged_after)["closure_error"]
 
     monitor = ConvergenceMonitor(params.convergence, steady / "postProcessing/monitor_U/0/U" if monitor_names else None,
-                                 monitor_names, params.iterations, balance=balance if heated is not None and heated.sources else None)
+                                 monitor_names, params.iterations,
+                                 balance=balance if heated is not None and heated.sources else None)
     application = THERMAL_APPLICATION if heated is not None else "simpleFoam"
     simple_log = _run(application, steady, logs, params.ranks, progress, params.iterations, (0.0, 0.6),
                       stop_when=monitor)
