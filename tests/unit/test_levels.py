@@ -27,3 +27,14 @@ def test_walls_are_found_at_their_peaks_not_at_the_outer_tail(noise_m):
 def test_too_few_values_is_a_clear_error():
     with pytest.raises(InputError, match="too few points"):
         outer_levels(np.array([1.0]))
+
+
+def test_a_wall_holding_most_points_does_not_pull_the_split_onto_itself():
+    """A lecture hall seen from its tiers: the front wall (y = 0) that every view faces holds 60 % of the
+    points, the back wall (y = 10) few; a median split lands on the front wall and put both walls there
+    (a 4 mm deep room on the auditorium's stereo cloud)."""
+    rng = np.random.default_rng(3)
+    values = np.concatenate([rng.normal(0.0, 0.02, 60000), rng.normal(10.0, 0.02, 3000),
+                             rng.uniform(0.5, 9.5, 30000), rng.uniform(-1.0, 11.0, 1000)])
+    low, high = outer_levels(values)
+    assert abs(low) < 0.02 and abs(high - 10.0) < 0.02

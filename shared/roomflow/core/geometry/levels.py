@@ -13,8 +13,9 @@ def outer_levels(values: np.ndarray, fraction: float = 0.2, bin_m: float = 0.01,
 
     A plane (floor, ceiling, wall) is a sharp peak in the 1 cm histogram of its coordinate; floaters
     and furniture are a broad background. Each bin's peak strength is its count above the running
-    median of the counts within +-``background_m``. Each half of the values (split at their median)
-    is searched on its own: its outermost bin whose strength reaches ``fraction`` of that half's
+    median of the counts within +-``background_m``. Each half of the values (split at the middle of
+    their 5th-95th percentile extent, not at their median: a wall that most views face, the front of
+    a lecture hall, holds most points and would pull a median split onto itself) is searched on its own: its outermost bin whose strength reaches ``fraction`` of that half's
     strongest, climbed to the top of its peak (3-bin smoothed strength: a noisy stereo wall is a
     peak several cm wide whose outer tail would put the wall outside the room), refined to the
     median of the values within 2 cm. So a sparsely seen ceiling or wall
@@ -34,7 +35,7 @@ def outer_levels(values: np.ndarray, fraction: float = 0.2, bin_m: float = 0.01,
     strength = counts - median_filter(counts.astype(float), size=window, mode="constant")
     centres = 0.5 * (edges[:-1] + edges[1:])
     smooth = np.convolve(strength, np.ones(3) / 3, mode="same")
-    middle = float(np.median(values))
+    middle = float(np.mean(np.percentile(values, [5, 95])))
     levels = []
     for half, outermost in ((edges[:-1] <= middle, 0), (edges[1:] > middle, -1)):
         if not half.any() or strength[half].max() <= 0:
