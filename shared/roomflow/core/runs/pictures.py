@@ -52,14 +52,33 @@ def top_view_png(cloud: np.ndarray | None, scene: Scene | None, path: Path, max_
             axes.plot(monitor.position[0], monitor.position[1], marker="x", color="black")
         axes.set_xlim(-0.3, lx + 0.3)
         axes.set_ylim(-0.3, ly + 0.3)
+        axes.legend(handles=_legend_handles(scene, colours), loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                    fontsize=8, frameon=False)
     axes.set_aspect("equal")
     axes.set_xlabel("x (m)")
     axes.set_ylabel("y (m)")
-    axes.set_title("dense cloud and fitted objects (plan view; red = low confidence; dashed = vents)")
+    axes.set_title("dense cloud and fitted objects (plan view)")
     figure.tight_layout()
     figure.savefig(path)
     plt.close(figure)
     return path
+
+
+def _legend_handles(scene: Scene, colours: dict[str, str]) -> list:
+    """One legend entry per kind of thing drawn: each object category present, low confidence, each
+    vent kind, the monitors."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Patch(fill=False, edgecolor=colours.get(category, "gray"), label=category)
+               for category in sorted({o.category for o in scene.objects})]
+    if any("low_confidence" in o.flags for o in scene.objects):
+        handles.append(Patch(fill=False, edgecolor="red", label="low confidence"))
+    handles += [Patch(fill=False, linestyle="--", edgecolor="tab:cyan" if kind == "supply" else "tab:purple",
+                      label=f"{kind} vent") for kind in sorted({p.kind for p in scene.patches})]
+    if scene.monitors:
+        handles.append(Line2D([], [], marker="x", color="black", linestyle="none", label="monitor"))
+    return handles
 
 
 def frame_jpeg(source: Path, path: Path, width: int = 1024) -> Path:
