@@ -61,6 +61,11 @@ def test_the_buoyant_case_starts_at_the_mixed_temperature(tmp_path, monkeypatch)
     assert kelvin == pytest.approx(expected + 273.15)
     assert float(re.search(r"TRef\s+\[[^]]*\]\s+([\d.eE+-]+);", transport).group(1)) == pytest.approx(expected + 273.15)
     assert setup.temperatures()["mixed_temperature_c"] == pytest.approx(expected)
+    alphat = (tmp_path / "0/alphat").read_text()  # no turbulent heat diffusion across the supply faces
+    for supply in ("s0", "s1"):
+        entry = re.search(rf"\n\s+{supply}\s*\{{([^}}]*)\}}", alphat).group(1)
+        assert "fixedValue" in entry and "uniform 0" in entry
+    assert "alphatJayatillekeWallFunction" in alphat  # walls keep their wall function
 
 
 def test_a_given_room_temperature_still_sets_the_start(tmp_path, monkeypatch):

@@ -71,8 +71,9 @@ class SolveParams(StageParams):
     schmidt_turbulent: float = Field(default=0.7, gt=0, description="turbulent Schmidt number Sc_t")
     nu: float = Field(default=1.5e-5, gt=0, description="kinematic viscosity = molecular diffusivity D, m^2/s")
     inlet_turbulent_diffusion: bool = Field(
-        default=False, description="keep nu_t on the supply faces in the scalar run (False: only D there; "
-                                   "see roomflow.core.foam.write_scalar_case)")
+        default=False, description="keep nu_t on the supply faces in the scalar run and alphat there in the buoyant "
+                                   "solve (False: only molecular diffusion across them; see "
+                                   "roomflow.core.foam.write_scalar_case and roomflow.solve.thermal)")
     ranks: int = Field(default=1, ge=1, le=1024, description="MPI ranks (1 = serial)")
     slice_height_m: float = Field(default=1.1, description="z of the horizontal velocity slice, m")
     age_field: bool = Field(default=True, description="solve the steady local mean age of air (a scalar with a unit "
@@ -277,7 +278,8 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
         flows["mean_fields"] = field_average_function(averaged_fields, average_start)
     heated = None  # the thermal setup (sources, T_mix) of a buoyant solve
     if thermal:
-        heated = prepare_thermal(steady, info, groups, physics, params.thermal, flows, logs, params.ranks)
+        heated = prepare_thermal(steady, info, groups, physics, params.thermal, flows, logs, params.ranks,
+                                 inlet_turbulent_diffusion=params.inlet_turbulent_diffusion)
     else:
         write_steady_case(steady, groups, physics, flows, ranks=params.ranks)
     walls["case_write"] += time.perf_counter() - started

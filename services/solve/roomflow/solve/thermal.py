@@ -15,6 +15,12 @@ temperature it ends near instead of flushing an arbitrary room temperature out (
 still exhausted 21.7 C of its initial 22 C after 200 iterations against 20.2 C at equilibrium),
 and T_ref = T_mix keeps rho_k = 1 - beta (T - T_ref) centred on the room's mean air
 (beta = 1 / T_mix).
+
+Supply faces: alphat = 0 there (only molecular nu/Pr), as nut = 0 is for the scalar run
+(:func:`roomflow.core.foam.write_scalar_case`): the fixed supply-temperature face would otherwise
+conduct heat out of the warmer room into the duct with alphat = C_mu k^2 / (epsilon Pr_t) of the
+supply values (0.006 m^2/s), against the jet: 1.5 % of the tiny room's heat, 0.8 % of the
+classroom's, a loss the vent enthalpy balance does not see. Momentum keeps nut there.
 """
 
 from __future__ import annotations
@@ -26,7 +32,8 @@ from pydantic import BaseModel, Field
 
 from roomflow.core.contracts.case import CaseInfo
 from roomflow.core.errors import InputError
-from roomflow.core.foam import PatchGroups, PhysicsParams, patch_flux_function, run_foam_app, write_foam_file
+from roomflow.core.foam import (PatchGroups, PhysicsParams, patch_flux_function, run_foam_app, set_patch_entry,
+                                write_foam_file)
 from roomflow.core.foam_thermal import (CP, KELVIN, RHO, HeatSource, ThermalSetup, heat_fv_options,
                                         heat_zone_topo_set, write_buoyant_case)
 from roomflow.core.params import StageParams
@@ -99,9 +106,10 @@ class ThermalCase(BaseModel):
 
 
 def prepare_thermal(steady: Path, info: CaseInfo, groups: PatchGroups, physics: PhysicsParams, params: ThermalParams,
-                    functions: dict, logs: Path, ranks: int) -> ThermalCase:
-    """Heat-source cellZones (topoSet), the buoyant case (initial T and T_ref: T_mix unless given)
-    and its fvOptions in ``steady``; adds the T-flux function objects of every vent to ``functions``."""
+                    functions: dict, logs: Path, ranks: int, inlet_turbulent_diffusion: bool = False) -> ThermalCase:
+    """Heat-source cellZones (topoSet), the buoyant case (initial T and T_ref: T_mix unless given;
+    alphat = 0 on the supply faces unless ``inlet_turbulent_diffusion``) and its fvOptions in
+    ``steady``; adds the T-flux function objects of every vent to ``functions``."""
     if info.snapped:
         raise InputError(f"--thermal on configuration {info.configuration!r}: its mesh is snapped to furniture/people; "
                          "buoyantBoussinesqSimpleFoam diverges there even with gravity off and no heat (it rebuilds U "
@@ -125,6 +133,11 @@ def prepare_thermal(steady: Path, info: CaseInfo, groups: PatchGroups, physics: 
                                  hint="raise thermal.heat_box_margin_m or refine the mesh around the occupant")
     functions.update({f"heat_{p.id}": patch_flux_function(p.id, "T") for p in info.patches})
     write_buoyant_case(steady, groups, physics, setup, functions, ranks=ranks)
+    if not inlet_turbulent_diffusion:
+        alphat = (steady / "0/alphat").read_text()
+        for inlet in groups.inlets:
+            alphat = set_patch_entry(alphat, inlet.name, {"type": "fixedValue", "value": "uniform 0"})
+        (steady / "0/alphat").write_text(alphat)
     if sources:
         write_foam_file(steady / "system/fvOptions", heat_fv_options(sources))
     return ThermalCase(sources=sources, supply_flow_m3s=flow, mixed_temperature_c=mixed, initial_temperature_c=initial,
