@@ -17,7 +17,7 @@ from roomflow.testing.scenes import tiny_room_scene
 pytestmark = pytest.mark.slow
 THERMAL = {"enabled": True, "supply_temperature_c": 18.0}
 MIXED_C = 18.0 + 70.0 / (1.2 * 1006 * 0.045)  # 70 W into 45 L/s of 18 C air: 19.29 C
-FROM_22C = 789  # iterations to converge from a 22 C room (this mesh, these criteria; measured 2026-12-22)
+FROM_22C = 816  # iterations to converge from a 22 C room (this mesh, these criteria; measured 2026-12-22)
 
 
 @pytest.fixture(scope="module")
@@ -35,6 +35,7 @@ def test_occupant_heat_leaves_with_the_exhaust_air(castellated):
     assert info["physics"] == "thermal" and info["steady_application"] == "buoyantBoussinesqSimpleFoam"
     assert energy["heat_in_w"] == pytest.approx(70.0)  # one seated occupant, ASHRAE very light work
     assert energy["enthalpy_out_w"] == pytest.approx(70.0, rel=0.02)
+    assert abs(energy["closure_error"]) < 0.005  # -0.2 %; -1.7 % with alphat conducting heat out of the supply face
     assert energy["initial_temperature_c"] == energy["reference_temperature_c"] == pytest.approx(MIXED_C)
     # the exhaust leaves at the well-mixed temperature, 70 / (1.2 x 1006 x 0.045) = 1.29 K above the supply
     assert energy["exhaust_temperature_c"] == pytest.approx(MIXED_C, abs=0.05)
