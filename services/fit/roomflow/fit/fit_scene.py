@@ -3,8 +3,10 @@
 Order per furniture category: drop points on the floor under them and on the walls (structure in a
 mask), re-split what they joined -> heal (link fragments, merge small ones, pair small ones) -> merge
 tier duplicates -> size classes (drop undersized, split oversized) -> drop flat pieces whose top stays
-near the floor (floor patches in a mask) -> fit (tables first, procedural; then chairs, templates by
-ICP, dropping chair fragments that lie on a fitted table) -> overlap pass on real IoU. Vents become
+near the floor (floor patches in a mask) -> fit (tables first, procedural, then tables completed from
+top strips in line with a row of fitted ones (table_rows); then chairs: front/back from their points
+or their row (facing), templates by ICP, dropping chair fragments that lie on a fitted table; recovered
+chairs kept when in line with a row of found ones) -> overlap pass on real IoU. Vents become
 ceiling patches, people occupants, and the shell and monitor points come from the room cloud. Every
 step's counts and time go to the summary.
 """
@@ -35,6 +37,7 @@ from roomflow.fit.overlap import drop_overlaps
 from roomflow.fit.sizing import NominalSize, size_filter
 from roomflow.fit.shell import floor_heights
 from roomflow.fit.table_fit import TableFitSettings, fit_table, top_height
+from roomflow.fit.table_rows import tables_from_rows
 from roomflow.fit.templates import template_info
 from roomflow.fit.vents import VentSettings, fit_vents
 
@@ -79,6 +82,9 @@ class FitParams(StageParams):
     min_top_ratio: dict[str, float] = Field(default={"chair": 0.4, "table": 0.5},
                                             description="per category: an object's top must reach this x nominal "
                                                         "height above its floor (else a floor patch, dropped)")
+    tables_from_rows: bool = Field(default=True, description=(
+        "table-top strips the size classes dropped, flat at the top height of a row of fitted tables and in "
+        "line with it, become that row's table (flagged from_row, low_confidence): roomflow.fit.table_rows"))
     row_facing: bool = Field(default=True, description=(
         "decide a chair's front/back from its row where its own points leave it open (a backrest seen "
         "without its seat): roomflow.fit.facing; off: the chair's own prior, else its neighbours' yaws"))
@@ -177,7 +183,10 @@ def _top_above_floor(fragment: Fragment, shell: RoomShell, category: str) -> flo
 
 
 def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, merge_radius: float,
-             params: FitParams, shell: RoomShell, report: FitReport, duplicates: bool) -> list[Fragment]:
+             params: FitParams, shell: RoomShell, report: FitReport, duplicates: bool,
+             dropped_out: list[Fragment] | None = None) -> list[Fragment]:
+    """Structure stripped, healed, tier duplicates merged, sized: the fragments to fit (the undersized
+    ones go to ``dropped_out`` when given)."""
     spacing = params.bridge_spacing_m or instances.spacing_m or 0.005
     started = time.perf_counter()
     fragments = instances.fragments
@@ -195,6 +204,8 @@ def _prepare(instances: CategoryInstances, nominal: NominalSize, gap: float, mer
     kept, dropped = size_filter(healed, nominal, params.undersized_ratio, params.oversize_ratio, params.min_points,
                                 thin_ratio=params.thin_ratio.get(instances.category, 0.3),
                                 split_rule=params.split_rule.get(instances.category, "kmeans"))
+    if dropped_out is not None:
+        dropped_out.extend(dropped)
     ratio = params.min_top_ratio.get(instances.category, 0.0)
     standing = [f for f in kept if _top_above_floor(f, shell, instances.category) >= ratio * nominal.height]
     flat = len(kept) - len(standing)
@@ -232,9 +243,10 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
                                       tau_fit=params.tau_fit_table)
     chair_fragments = _prepare(instances["chair"], chair_nominal, params.delta_gap_chair_m, params.merge_radius_m,
                                params, shell, report, duplicates=True) if "chair" in instances else []
+    strips: list[Fragment] = []
     tables = _prepare(instances["table"], NominalSize.from_extents(params.table_nominal_size),
                       params.delta_gap_table_m, params.merge_radius_table_m, params, shell, report,
-                      duplicates=False) if "table" in instances else []
+                      duplicates=False, dropped_out=strips) if "table" in instances else []
     started = time.perf_counter()
     table_items = progress.track(tables, desc="fitting tables") if progress is not None else tables
     fitted_tables = [fit_table(fragment, _floor_for(fragment, shell), table_settings) for fragment in table_items]
@@ -242,6 +254,14 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     smallest_top = params.thin_ratio.get("table", 0.3) * min(params.table_nominal_size[:2])
     placements += [p for p in fitted_tables if min(p.size[:2]) >= smallest_top]
     report.steps["table_thin_top_dropped"] = len(fitted_tables) - len(placements)
+    if params.tables_from_rows:
+        # strips of a top (dropped above) in line with a row of fitted tables: that row's table
+        strips += [f for f, p in zip(tables, fitted_tables) if min(p.size[:2]) < smallest_top]
+        fitted = [(p, f.points) for f, p in zip(tables, fitted_tables) if min(p.size[:2]) >= smallest_top]
+        completed = tables_from_rows([p for p, _ in fitted], strips, lambda f: _floor_for(f, shell),
+                                     table_points=[points for _, points in fitted])
+        placements += completed
+        report.steps["table_from_row"] = len(completed)
     surfaces = table_surface_tree(placements)
     chairs = [f for f in chair_fragments  # not a table leg or top seen through a chair mask
               if share_on_tables(f.points, surfaces, params.on_table_distance_m) < params.on_table_share]
