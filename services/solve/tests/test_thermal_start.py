@@ -111,7 +111,8 @@ def test_a_time_averaged_thermal_run_needs_the_window_balance():
             assert monitor(log) is None
         return monitor.record(log)
 
-    assert run(0.01).verdict == "time-averaged"
+    closed = run(0.01)
+    assert closed.verdict == "time-averaged" and "energy balance +1% over the averaged iterations" in closed.reason
     closed_late = run(0.04)
     assert closed_late.verdict == "not converged" and "+4.0% over the averaged iterations" in closed_late.reason
 

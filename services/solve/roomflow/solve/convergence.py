@@ -228,8 +228,12 @@ class ConvergenceMonitor:
             held = ", ".join(f"{m} {100 * v:.2g}%" for m, v in average_changes.items())
             reason = (f"time-averaged over iterations {start + 1}-{start + averaged} ({averaged}): steady SIMPLE did not "
                       f"settle ({reason}); |mean U| at the monitors over the two halves of the window differ by "
-                      f"{held or 'n/a'} (limit {100 * limit:g}%)" + ("" if settled else ": the average has not settled")
-                      + ("" if balance is None else f"; {balance}"))
+                      f"{held or 'n/a'} (limit {100 * limit:g}%)" + ("" if settled else ": the average has not settled"))
+            if balance is not None:
+                reason += f"; {balance}"
+            elif self.balance is not None and self.balance_error is not None:
+                reason += (f"; energy balance {100 * self.balance_error:+.2g}% over the averaged iterations "
+                           f"(limit {100 * self.criteria.energy_balance_tolerance:g}%)")
         return ConvergenceRecord(
             converged=converged, iterations=len(log.residuals), iteration_cap=self.cap, reason=reason,
             final_residuals=final, tolerance=self.criteria.tolerance,
