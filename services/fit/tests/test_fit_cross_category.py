@@ -94,3 +94,26 @@ def test_a_sparse_table_top_seen_as_strips_becomes_one_flagged_table():
         assert len(table.provenance.merged_instance_ids) == 2 and {"healed", "recovered"} <= set(table.flags)
     assert len(fit_scene({"table": CategoryInstances("table", fragments, 0.01)}, RoomShell(size=(5.0, 4.0, 2.8)),
                          FitParams(merge_radius_table_m=0.1, keep_unconfirmed=[]))[0].objects) == 0
+
+
+def test_a_chair_seen_through_a_table_mask_is_no_table():
+    """The back half of a chair's seat and its backrest labelled table (a fresh demo-chain room had one):
+    fit v20 kept a 45 cm high "table" inside the chair; the table next to it stays."""
+    yaw = 30.0
+    chair = SceneObject(id="c", category="chair", template_id="chair-four-leg",
+                        pose=Pose(position=(2.0, 2.0, 0.0), yaw_deg=yaw), size=(0.45, 0.45, 0.85))
+    points = assets.sample_surface_points(assets.object_mesh(chair), 0.01, np.random.default_rng(1))[0]
+    points = points + np.random.default_rng(101).normal(0, 0.003, points.shape)
+    local_x = (points[:, 0] - 2.0) * np.cos(np.radians(yaw)) + (points[:, 1] - 2.0) * np.sin(np.radians(yaw))
+    seen_as_table = points[(points[:, 2] > 0.3) & (local_x < 0.0)][::2]
+    table = np.random.default_rng(0).uniform([0.5, 3.5, 0.72], [1.6, 4.0, 0.75], size=(3000, 3))
+
+    def fragment(p, i):
+        return Fragment(p, np.zeros((len(p), 3), np.uint8), [i])
+
+    instances = {"chair": CategoryInstances("chair", [fragment(points, 0)], 0.01),
+                 "table": CategoryInstances("table", [fragment(table, 1), fragment(seen_as_table, 2)], 0.01)}
+    scene, report = fit_scene(instances, RoomShell(size=(5.0, 5.0, 2.8)), FitParams())
+    assert report.steps["table_on_chair_dropped"] == 1
+    assert sorted(o.category for o in scene.objects) == ["chair", "table"]
+    assert [o for o in scene.objects if o.category == "table"][0].pose.position[1] > 3.5

@@ -99,3 +99,18 @@ def test_recovered_backrests_in_line_with_a_row_are_its_chairs_but_not_parts_of_
     assert kept == [False, False, False, True, False, True, False]  # of two at one place, the larger
     assert not any(in_confirmed_row(chairs, [Facing(270.0, "row", 0)] * 3 + [Facing(270.0, "row", 1)] * 4, 2, 0.5))
     assert not any(in_confirmed_row(chairs, facings, 0, 0.5))
+
+
+def test_a_decided_facing_outranks_where_icp_slid():
+    """Every start facing the decided way slid 35 cm off the points; a flipped one stayed and scores
+    better (a bare backrest fits either way round): without keep_facing the flip wins (fit v18)."""
+    from types import SimpleNamespace
+
+    from roomflow.fit.chair_fit import _choose
+
+    slid = SimpleNamespace(yaw_deg=268.0, position=(1.35, 2.0, 0.0), score=0.30)
+    flipped = SimpleNamespace(yaw_deg=92.0, position=(1.02, 2.0, 0.0), score=0.40)
+    assert _choose([slid, flipped], 270.0, 60.0, (1.0, 2.0), 0.3) is flipped
+    assert _choose([slid, flipped], 270.0, 60.0, (1.0, 2.0), 0.3, keep_facing=True) is slid
+    near = SimpleNamespace(yaw_deg=275.0, position=(1.05, 2.0, 0.0), score=0.2)
+    assert _choose([slid, flipped, near], 270.0, 60.0, (1.0, 2.0), 0.3, keep_facing=True) is near

@@ -1,8 +1,12 @@
-"""Chair fragments that are a fitted table seen through a chair mask (room frame, metres).
+"""Fragments that are an object of another category seen through a mask (room frame, metres).
 
 A chair fragment mostly lying on a confidently fitted table's surface (top slab or legs: a table leg
 or top labelled chair) is that table, and is dropped before ICP. A chair tucked under a table is
-not: its seat lies below the top and its backrest outside the top's rectangle.
+not: its seat lies below the top and its backrest outside the top's rectangle. The other way round,
+a table placement whose points mostly lie on a confidently fitted chair's template surface (a seat
+and backrest labelled table: a "table" 45 cm high) is that chair, dropped after the chairs are
+fitted (``chair_surface_tree``); a real table with a chair tucked under it keeps its top and legs
+away from the chair.
 
 (A backrest-only chair's facing is NOT taken from the table beside it: in a classroom grid the
 backrest lies nearer to the table behind it than to its own.)
@@ -28,6 +32,23 @@ def table_surface_tree(tables: list[Placement], spacing_m: float = 0.01) -> cKDT
             continue
         mesh = procedural_table_mesh(table.procedural)
         mesh.apply_transform(Pose(position=table.position, yaw_deg=table.yaw_deg).to_matrix())
+        samples.append(sample_surface_points(mesh, spacing_m, rng)[0])
+    return cKDTree(np.concatenate(samples)) if samples else None
+
+
+def chair_surface_tree(chairs: list[Placement], spacing_m: float = 0.01) -> cKDTree | None:
+    """KD-tree of points every ~``spacing_m`` on the fitted chairs' template meshes (not the
+    low-confidence ones), or None."""
+    from roomflow.core.assets import sample_surface_points
+    from roomflow.fit.templates import template_mesh
+
+    rng = np.random.default_rng(0)
+    samples = []
+    for chair in chairs:
+        if chair.template_id is None or "low_confidence" in chair.flags:
+            continue
+        mesh = template_mesh(chair.template_id).copy()
+        mesh.apply_transform(Pose(position=chair.position, yaw_deg=chair.yaw_deg).to_matrix())
         samples.append(sample_surface_points(mesh, spacing_m, rng)[0])
     return cKDTree(np.concatenate(samples)) if samples else None
 

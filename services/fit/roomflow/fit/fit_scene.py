@@ -26,7 +26,7 @@ from roomflow.core.contracts.scene import (MonitorPoint, Occupant, Pose, Provena
 from roomflow.core.errors import InputError
 from roomflow.core.params import StageParams
 from roomflow.fit.chair_fit import ChairFitSettings, Placement, facing_prior, fit_chair, neighbour_facing
-from roomflow.fit.cross_category import share_on_tables, table_surface_tree
+from roomflow.fit.cross_category import chair_surface_tree, share_on_tables, table_surface_tree
 from roomflow.fit.duplicates import merge_tier_duplicates
 from roomflow.fit.facing import Facing, decide_facings
 from roomflow.fit.fragments import Fragment
@@ -272,9 +272,10 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
                else [Facing(None, "open")] * len(chairs))
     report.steps["chair_facing"] = {source: sum(f.source == source for f in facings)
                                     for source in ("own", "row", "room", "open")}
+    # a chair without a bar-shaped backrest keeps the facing its own points give (facing_prior)
     priors = [(facing.yaw_deg, facing.source) if facing.yaw_deg is not None
-              else facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band,
-                                chair_settings.prior_min_offset)
+              else _own(facing_prior(f.points, z, chair_nominal, chair_settings.backrest_band,
+                                     chair_settings.prior_min_offset))
               for f, z, facing in zip(chairs, floors, facings)]
     in_row = in_confirmed_row(chairs, facings, params.row_confirms_min, chair_nominal.long)
     # chairs with a facing first: the open ones borrow the yaws those fitted to (rows face one way)
@@ -293,6 +294,13 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
             clear.append((fragment.footprint.centre, placement.yaw_deg))
         placements.append(placement)
     chair_time = time.perf_counter() - chair_started
+    # a table whose points mostly lie on a fitted chair is that chair seen through a table mask
+    chair_tree = chair_surface_tree([p for p in placements if p.category == "chair"])
+    table_points = {id(p): f.points for f, p in zip(tables, fitted_tables)}
+    on_chairs = [p for p in placements if p.category == "table" and id(p) in table_points
+                 and share_on_tables(table_points[id(p)], chair_tree, params.on_table_distance_m) >= params.on_table_share]
+    placements = [p for p in placements if not any(p is q for q in on_chairs)]
+    report.steps["table_on_chair_dropped"] = len(on_chairs)
     report.timings_s["fitting"] = time.perf_counter() - started
     report.timings_s["per_chair"] = chair_time / len(chairs) if chairs else 0.0
     unconfirmed = [p for p in placements if _unconfirmed(p, params)]
@@ -314,6 +322,10 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     scene = Scene(name=name, shell=shell, patches=patches, objects=objects, occupants=occupants, monitors=monitors,
                   metadata={"fit": {"chair_templates": params.chair_templates}})
     return scene.with_default_configurations(), report
+
+
+def _own(prior: float | None) -> tuple[float, str] | None:
+    return None if prior is None else (prior, "own")
 
 
 def _unconfirmed(placement: Placement, params: FitParams) -> bool:
