@@ -1,7 +1,7 @@
 """The `stereo` dense backend (CPU): SGBM on rectified view pairs of neighbouring panoramas, fused by TSDF.
 
-A pair is view k of frame i and view k of a later frame j (same viewing direction, baseline from
-the camera motion). Pairs are rectified with the SfM poses (a shared rotation with x along the
+A pair is a view of frame i and the view of a nearby frame j looking the most the same way (baseline
+from the camera motion; see StereoParams.pairing). Pairs are rectified with the SfM poses (a shared rotation with x along the
 baseline, cv2.initUndistortRectifyMap; cv2.stereoRectify's alpha scaling degenerates for the large
 rotations between 100-degree views), matched with
 cv2.StereoSGBM, and accepted only when their depth agrees with the sparse SfM points they see;
@@ -15,6 +15,7 @@ import logging
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -27,7 +28,13 @@ log = logging.getLogger("roomflow.nerf.stereo")
 
 
 class StereoParams(StageParams):
-    neighbours: int = Field(default=3, ge=1, description="pair each frame with the next N frames")
+    pairing: Literal["nearest", "walk"] = Field(default="nearest", description=(
+        "nearest: each frame with its N nearest frames in space (any lane of the walk), each view with the "
+        "partner frame's view looking the most the same way; walk: the next N frames along the walk, same view "
+        "slot (a serpentine walk turns the next lane's panorama ~180 deg, so its same slot looks elsewhere)"))
+    neighbours: int = Field(default=3, ge=1, description="pair each frame with N frames (see pairing)")
+    max_axis_angle_deg: float = Field(default=30.0, gt=0, le=90, description=(
+        "nearest pairing: largest angle between the optical axes of a pair's two views"))
     min_baseline_m: float = Field(default=0.1, gt=0, description="shortest pair baseline, m")
     max_baseline_m: float = Field(default=1.5, gt=0, description="longest pair baseline, m")
     min_side_angle_deg: float = Field(default=60.0, ge=0, le=90, description=(
@@ -38,8 +45,18 @@ class StereoParams(StageParams):
     min_depth_m: float = Field(default=0.3, gt=0)
     max_depth_m: float = Field(default=12.0, gt=0)
     check_tolerance: float = Field(default=0.03, gt=0, description="relative depth error a sparse point may have")
+    check_min_disparity_px: float = Field(default=0.0, ge=0, description=(
+        "the check never asks for a disparity error below this, px: a relative tolerance t at depth Z is "
+        "t * f * B / Z px, under a pixel for far walls (Z > t f B); 0: relative tolerance only"))
     min_checks: int = Field(default=10, ge=1, description="sparse points a pair must see to be judged")
     min_agree_share: float = Field(default=0.7, ge=0, le=1, description="share of sparse points within tolerance")
+    max_depth_error_m: float | None = Field(default=None, gt=0, description=(
+        "drop depth pixels whose triangulation error Z^2 * disparity_noise_px / (f B) exceeds this, m (a far "
+        "wall seen over a short baseline; nearer pairs see it better); None: keep all"))
+    disparity_noise_px: float = Field(default=0.5, gt=0, description="SGBM disparity noise assumed by max_depth_error_m, px")
+    crop_margin_m: float | None = Field(default=0.1, ge=0, description=(
+        "keep fused points inside the sparse points' 1-99 percentile box + this margin, m (the room: METHOD.md "
+        "step 4 crops the dense cloud to it; false matches land behind walls and under the floor); None: no crop"))
     voxel_m: float = Field(default=0.01, gt=0, description="fusion voxel edge, m")
     min_maps: int = Field(default=2, ge=1, description="depth maps that must agree on a voxel to keep it")
     pixel_stride: int = Field(default=1, ge=1, description="use every Nth depth pixel in u and v")
@@ -68,7 +85,8 @@ def opencv_K(view: CameraView) -> np.ndarray:
 
 
 def candidate_pairs(cameras: CameraSet, params: StereoParams) -> list[tuple[CameraView, CameraView]]:
-    """(left, right) view pairs: same view slot, frames up to `neighbours` apart, a sideways baseline."""
+    """(left, right) view pairs of two frames (see StereoParams.pairing) with a sideways baseline;
+    left is the earlier frame."""
     by_frame: dict[int, dict[str, CameraView]] = {}
     for view in cameras.views:
         slot = view.name.rsplit("_", 1)[-1]
@@ -76,21 +94,44 @@ def candidate_pairs(cameras: CameraSet, params: StereoParams) -> list[tuple[Came
     frames = sorted(by_frame)
     max_cosine = np.cos(np.deg2rad(params.min_side_angle_deg))
     pairs = []
-    for position, frame in enumerate(frames):
-        for other in frames[position + 1: position + 1 + params.neighbours]:
-            for slot, a in by_frame[frame].items():
-                b = by_frame[other].get(slot)
-                if b is None:
-                    continue
-                baseline = b.centre - a.centre
-                length = float(np.linalg.norm(baseline))
-                if not params.min_baseline_m <= length <= params.max_baseline_m:
-                    continue
-                axis = a.R[2] + b.R[2]
-                if abs(baseline @ axis) / length / np.linalg.norm(axis) > max_cosine:
-                    continue  # mostly forward motion for this view
-                pairs.append((a, b))
+    for frame, other in _frame_pairs(by_frame, params):
+        for slot, a in by_frame[frame].items():
+            b = by_frame[other].get(slot) if params.pairing == "walk" else _same_way(a, by_frame[other], params)
+            if b is None:
+                continue
+            baseline = b.centre - a.centre
+            length = float(np.linalg.norm(baseline))
+            if not params.min_baseline_m <= length <= params.max_baseline_m:
+                continue
+            axis = a.R[2] + b.R[2]
+            if abs(baseline @ axis) / length / np.linalg.norm(axis) > max_cosine:
+                continue  # mostly forward motion for this view
+            pairs.append((a, b))
     return pairs
+
+
+def _frame_pairs(by_frame: dict[int, dict[str, CameraView]], params: StereoParams) -> list[tuple[int, int]]:
+    """(earlier, later) frame pairs: the next `neighbours` frames (walk) or the `neighbours` nearest frames
+    whose centres lie within the baseline range (nearest; a pair either frame picked)."""
+    frames = sorted(by_frame)
+    if params.pairing == "walk":
+        return [(frame, other) for position, frame in enumerate(frames)
+                for other in frames[position + 1: position + 1 + params.neighbours]]
+    centres = np.stack([np.mean([v.centre for v in by_frame[f].values()], axis=0) for f in frames])
+    distance = np.linalg.norm(centres[:, None] - centres[None], axis=-1)
+    chosen = set()
+    for index in range(len(frames)):
+        usable = np.flatnonzero((distance[index] >= params.min_baseline_m) & (distance[index] <= params.max_baseline_m))
+        usable = usable[usable != index]
+        for other in usable[np.argsort(distance[index][usable], kind="stable")][:params.neighbours]:
+            chosen.add((min(index, int(other)), max(index, int(other))))
+    return [(frames[i], frames[j]) for i, j in sorted(chosen)]
+
+
+def _same_way(view: CameraView, others: dict[str, CameraView], params: StereoParams) -> CameraView | None:
+    """The view of ``others`` whose optical axis is nearest ``view``'s, None beyond max_axis_angle_deg."""
+    best = max(others.values(), key=lambda other: float(view.R[2] @ other.R[2]))
+    return best if float(view.R[2] @ best.R[2]) >= np.cos(np.deg2rad(params.max_axis_angle_deg)) else None
 
 
 def rectifying_rotation(left: CameraView, right: CameraView) -> np.ndarray:
@@ -156,16 +197,30 @@ def sgbm_depth(rect_l: np.ndarray, rect_r: np.ndarray, focal: float, baseline: f
     return depth
 
 
+def precise_depth_limit(focal: float, baseline: float, params: StereoParams) -> float:
+    """Farthest depth (m) whose triangulation error Z^2 * disparity_noise_px / (f B) stays within
+    max_depth_error_m (max_depth_m without it)."""
+    if params.max_depth_error_m is None:
+        return params.max_depth_m
+    return min(params.max_depth_m, float(np.sqrt(params.max_depth_error_m * focal * baseline / params.disparity_noise_px)))
+
+
 def sparse_agreement(depth: np.ndarray, u: np.ndarray, v: np.ndarray, z_sparse: np.ndarray,
-                     params: StereoParams) -> tuple[float, float, int] | None:
-    """(share within check_tolerance, median relative error, points judged) of the sparse points at
-    pixels (u, v) with depths z_sparse against ``depth``; None with fewer than min_checks judged."""
+                     params: StereoParams, focal_baseline: float | None = None) -> tuple[float, float, int] | None:
+    """(share within tolerance, median relative error, points judged) of the sparse points at pixels
+    (u, v) with depths z_sparse (m) against ``depth``; None with fewer than min_checks judged. The
+    tolerance is check_tolerance, widened to check_min_disparity_px of disparity when ``focal_baseline``
+    (f * B, px m) is given."""
     measured = depth[v, u]
     judged = measured > 0
     if judged.sum() < params.min_checks:
         return None
-    relative = np.abs(measured[judged] - z_sparse[judged]) / z_sparse[judged]
-    return float(np.mean(relative < params.check_tolerance)), float(np.median(relative)), int(judged.sum())
+    z = z_sparse[judged]
+    relative = np.abs(measured[judged] - z) / z
+    tolerance = params.check_tolerance
+    if focal_baseline and params.check_min_disparity_px > 0:
+        tolerance = np.maximum(tolerance, params.check_min_disparity_px * z / focal_baseline)
+    return float(np.mean(relative < tolerance)), float(np.median(relative)), int(judged.sum())
 
 
 def pair_depth(left: CameraView, right: CameraView, views_dir: Path, sparse: np.ndarray,
@@ -184,9 +239,10 @@ def pair_depth(left: CameraView, right: CameraView, views_dir: Path, sparse: np.
     if len(z_sparse) < params.min_checks:
         return None
     depth = sgbm_depth(rect_l, rect_r, focal, baseline, float(np.percentile(z_sparse, 2)) * 0.7, params)
-    judged = sparse_agreement(depth, u, v, z_sparse, params)
+    judged = sparse_agreement(depth, u, v, z_sparse, params, focal * baseline)
     if judged is None:
         return None
+    depth[depth > precise_depth_limit(focal, baseline, params)] = 0  # judged on all of it, kept where precise
     return RectifiedDepth(depth, cv2.cvtColor(rect_l, cv2.COLOR_BGR2RGB), K, extrinsic, (left.name, right.name),
                           *judged)
 
@@ -202,6 +258,13 @@ def backproject(result: RectifiedDepth, stride: int) -> tuple[np.ndarray, np.nda
     rotation, translation = result.extrinsic[:3, :3], result.extrinsic[:3, 3]
     world = (camera - translation) @ rotation  # R^T (x - t) for rows
     return world, result.color[v, u]
+
+
+def room_box_mask(points: np.ndarray, sparse: np.ndarray, margin: float) -> np.ndarray:
+    """Points inside the sparse points' 1-99 percentile box grown by ``margin`` (m): the room, robust
+    to SfM's own stray far points."""
+    low, high = np.percentile(sparse, 1, axis=0), np.percentile(sparse, 99, axis=0)
+    return np.all((points >= low - margin) & (points <= high + margin), axis=1)
 
 
 def dense_stereo(cameras: CameraSet, views_dir: Path, sparse: np.ndarray, params: StereoParams,
@@ -225,7 +288,11 @@ def dense_stereo(cameras: CameraSet, views_dir: Path, sparse: np.ndarray, params
         errors.append(result.median_error)
         votes.add_map(*backproject(result, params.pixel_stride))
     xyz, rgb, maps = votes.result(params.min_maps)
-    report = {"pairs": len(pairs), "accepted": accepted, "rejected": rejected, "unjudged": unjudged,
+    fused = len(xyz)
+    if params.crop_margin_m is not None and len(sparse):
+        keep = room_box_mask(xyz, sparse, params.crop_margin_m)
+        xyz, rgb, maps = xyz[keep], rgb[keep], maps[keep]
+    report = {"cropped_outside_room": fused - len(xyz), "pairs": len(pairs), "accepted": accepted, "rejected": rejected, "unjudged": unjudged,
               "accepted_median_rel_error": float(np.median(errors)) if errors else None, "points": len(xyz),
               "mean_maps_per_point": float(maps.mean()) if len(maps) else 0.0}
 

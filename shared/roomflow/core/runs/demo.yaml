@@ -6,7 +6,11 @@ params:
   # a sparse capture (24 frames, 480 px views): more neighbour pairs, single-map voxels, stricter
   # pair checks (measured on classroom-mixed: 0.88 M points, chairs 27/32 found vs 14/32 with the
   # stage defaults, which are tuned for 40 frames of 800 px views)
-  nerf: {stereo: {min_maps: 1, neighbours: 4, min_checks: 8, check_tolerance: 0.02, min_agree_share: 0.85}}
+  # issue 16, auditorium (frames 1.55 m apart along a lane, walls 4-12 m away): baselines up to 2 m (lane neighbours
+  # at 1.55 m were all over the old 1.5 m cap); the sparse check never asks for under 1 px of disparity (2 % of 6 m
+  # is 0.6 px at 480 px); depth kept only where Z^2 * 0.5 px / (f B) <= 2 cm (far walls come from nearer pairs)
+  nerf: {stereo: {min_maps: 1, neighbours: 4, min_checks: 8, check_tolerance: 0.02, min_agree_share: 0.85,
+                  max_baseline_m: 2.0, check_min_disparity_px: 1.0, max_depth_error_m: 0.02}}
   # SIMPLE cap 500: an empty room converges (SIMPLEC relaxation 0.9; classroom truth: 379 iterations); the furnished
   # one does not settle on this coarse mesh and is averaged over iterations 301-500, which is still too short at
   # its monitor (measured: the window's halves differ 53 %, recorded not converged, red); about +1 min over the old
