@@ -48,8 +48,10 @@ class InstanceParams(StageParams):
     min_points_rule: Literal["fixed", "density"] = Field(default="density", description=(
         "fixed: N_min as given (the paper's values suit 70-98 M point clouds); density: N_min = "
         "min(N_min, min_area_m2 / spacing^2), so a sparser cloud keeps objects of the same size"))
-    min_area_m2: dict[str, float] = Field(default_factory=lambda: dict(DEFAULT_MIN_AREA_M2),
-                                          description="density rule: smallest visible surface of an instance, m^2")
+    min_area_m2: dict[str, float] = Field(default_factory=lambda: dict(DEFAULT_MIN_AREA_M2), description=(
+        "density rule: smallest visible surface of an instance, m^2; a component under N_min points also stays when "
+        "points x its own spacing^2 covers this much (sparse parts of the cloud), after small fragments within "
+        "delta_gap_m are joined"))
     min_points_stage: Literal["after-merge", "keep", "before-merge"] = "after-merge"
     delta_gap_m: float = Field(default=0.05, ge=0, description="fragments closer than this to a big component join it, m")
 
@@ -72,8 +74,15 @@ def separate(points: np.ndarray, params: InstanceParams, category: str) -> tuple
     merged: dict[int, list[int]] = {}
     if params.min_points_stage != "before-merge":
         labels, merged = attach_fragments(points, labels, n_min, params.delta_gap_m)
+    by_area = params.min_points_rule == "density" and category in params.min_area_m2
+    if by_area and params.min_points_stage != "before-merge":
+        labels = group_small_fragments(points, labels, n_min, params.delta_gap_m, merged)
     counts = np.bincount(labels, minlength=components)
-    small = counts[labels] < n_min
+    kept = counts >= n_min
+    if by_area and (~kept & (counts > 0)).any():  # a sparsely seen object: few points, but a whole object's surface
+        areas = surface_areas(points, labels, np.flatnonzero(~kept & (counts > 0)), params.delta_gap_m)
+        kept |= np.pad(areas, (0, max(0, len(kept) - len(areas))))[:len(kept)] >= params.min_area_m2[category]
+    small = ~kept[labels]
     if params.min_points_stage != "keep":
         labels = np.where(small, -1, labels)
     old_labels = labels
@@ -86,14 +95,66 @@ def separate(points: np.ndarray, params: InstanceParams, category: str) -> tuple
                           "bbox_min": chosen.min(axis=0).round(4).tolist(),
                           "bbox_max": chosen.max(axis=0).round(4).tolist(),
                           "merged_fragments": len(merged.get(int(old_labels[member[0]]), [])),
-                          "small": bool(len(member) < n_min)})
+                          "small": bool(not kept[int(old_labels[member[0]])])})
     record = {"voxel_size_m": voxel, "voxel_rule": params.voxel_rule, "spacing_m": spacing, "n_min": n_min,
               "components_before_merge": components, "fragments_merged": sum(len(v) for v in merged.values()),
               "dropped_points": int((labels < 0).sum()), "params": params.model_dump(), "instances": instances}
     return labels.astype(np.int32), record
 
 
-@stage("instance", version="3", params=InstanceParams, inputs={"lifted": "lift stage folder of <category>.npz"},
+def group_small_fragments(points: np.ndarray, labels: np.ndarray, n_min: int, gap: float,
+                          merged: dict[int, list[int]]) -> np.ndarray:
+    """Join components under ``n_min`` points that lie within ``gap`` (m) of each other into one (the
+    smallest id of each group; ``merged`` records the others): a chair seen from far in a sparse part of
+    the cloud falls apart into fragments none of which is big, so attaching them to a big one keeps none."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    counts = np.bincount(labels)
+    small = np.flatnonzero(counts[labels] < n_min)
+    if len(small) < 2:
+        return labels
+    pairs = cKDTree(points[small]).query_pairs(gap, output_type="ndarray")
+    a, b = labels[small[pairs[:, 0]]], labels[small[pairs[:, 1]]]
+    across = a != b
+    if not across.any():
+        return labels
+    ids, inverse = np.unique(np.concatenate([a[across], b[across]]), return_inverse=True)
+    half = across.sum()
+    graph = coo_matrix((np.ones(half), (inverse[:half], inverse[half:])), shape=(len(ids), len(ids)))
+    _, group = connected_components(graph, directed=False)
+    first = np.full(group.max() + 1, np.iinfo(np.int64).max)
+    np.minimum.at(first, group, ids)
+    remap = np.arange(len(counts))
+    remap[ids] = first[group]
+    for source, destination in zip(ids.tolist(), remap[ids].tolist()):
+        if source != destination:
+            merged.setdefault(destination, []).append(source)
+    return remap[labels]
+
+
+def surface_areas(points: np.ndarray, labels: np.ndarray, candidates: np.ndarray, gap: float) -> np.ndarray:
+    """Surface each candidate component covers, m^2 (0 for the others): points x (median nearest-neighbour
+    spacing, capped at ``gap``)^2. A point count alone shrinks where the cloud is sparser (a far tier); this
+    does not, and an isolated point covers nothing."""
+    from scipy.spatial import cKDTree
+
+    areas = np.zeros(int(labels.max()) + 1 if len(labels) else 0)
+    member = np.flatnonzero(np.isin(labels, candidates))
+    if len(member) < 2:
+        return areas
+    distance = cKDTree(points[member]).query(points[member], k=2)[0][:, 1]
+    distance = np.minimum(distance, gap)
+    order = np.argsort(labels[member], kind="stable")
+    ids, starts, counts = np.unique(labels[member][order], return_index=True, return_counts=True)
+    for label, first, count in zip(ids, starts, counts):
+        spacing = float(np.median(distance[order][first:first + count])) if count > 1 else 0.0
+        areas[label] = count * spacing ** 2
+    return areas
+
+
+@stage("instance", version="4", params=InstanceParams, inputs={"lifted": "lift stage folder of <category>.npz"},
        outputs={"instances": "folder: <category>.npz points/colors/labels + instances.json"})
 def instance(ctx: StageContext, params: InstanceParams) -> dict[str, Path]:
     """Separate each category's lifted points into instances by 26-connected voxel components."""
