@@ -91,7 +91,6 @@ def candidate_pairs(cameras: CameraSet, params: StereoParams) -> list[tuple[Came
     for view in cameras.views:
         slot = view.name.rsplit("_", 1)[-1]
         by_frame.setdefault(view.frame_index if view.frame_index is not None else -1, {})[slot] = view
-    frames = sorted(by_frame)
     max_cosine = np.cos(np.deg2rad(params.min_side_angle_deg))
     pairs = []
     for frame, other in _frame_pairs(by_frame, params):

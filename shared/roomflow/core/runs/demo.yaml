@@ -15,6 +15,9 @@ params:
   # one does not settle on this coarse mesh and is averaged over iterations 301-500, which is still too short at
   # its monitor (measured: the window's halves differ 53 %, recorded not converged, red); about +1 min over the old
   # 300 cap (0.25 CPU s per iteration on the demo's 100 k-cell furnished mesh)
-  solve: {iterations: 500, convergence: {average_window: 200}, end_time_constants: 3.0, steps_per_time_constant: 60}
+  # 2 MPI ranks (the demo machine's 2 cores): the furnished room's 129 k cells, 100 SIMPLE iterations 45.2 s serial,
+  # 23.7 s on 2 ranks (scalar 7.5 -> 3.6 s); without it the furnished solve alone took 224 s of the demo's 465 s
+  solve: {iterations: 500, ranks: 2, convergence: {average_window: 200}, end_time_constants: 3.0,
+          steps_per_time_constant: 60}
 configurations: [empty, "chairs+tables"]
 mesh_preset: coarse
