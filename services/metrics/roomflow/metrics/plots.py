@@ -97,7 +97,9 @@ def plot_velocity_slice(table: Table, title: str, path: Path, field: str = "spee
     label, cmap = ("|U| (m/s)", "viridis") if field == "speed" else ("local mean age of air (s)", "magma_r")
     levels = 20
     if value_range is not None and value_range[1] > value_range[0]:
-        levels = np.linspace(value_range[0], value_range[1], 21)
+        from matplotlib.ticker import MaxNLocator
+
+        levels = MaxNLocator(nbins=20).tick_values(*value_range)  # round steps covering the shared range
     normal = int(np.argmin(np.ptp(xyz, axis=0)))
     first, second = [axis for axis in range(3) if axis != normal]
     names = "xyz"
