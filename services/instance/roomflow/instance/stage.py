@@ -148,8 +148,9 @@ def surface_areas(points: np.ndarray, labels: np.ndarray, candidates: np.ndarray
     distance = np.minimum(distance, gap)
     order = np.argsort(labels[member], kind="stable")
     ids, starts, counts = np.unique(labels[member][order], return_index=True, return_counts=True)
+    distance = distance[order]  # grouped by component, once
     for label, first, count in zip(ids, starts, counts):
-        spacing = float(np.median(distance[order][first:first + count])) if count > 1 else 0.0
+        spacing = float(np.median(distance[first:first + count])) if count > 1 else 0.0
         areas[label] = count * spacing ** 2
     return areas
 
