@@ -23,32 +23,33 @@ from roomflow.fit.chair_fit import Placement
 
 def table_surface_tree(tables: list[Placement], spacing_m: float = 0.01) -> cKDTree | None:
     """KD-tree of points every ~``spacing_m`` on the confident tables' procedural meshes, or None."""
-    from roomflow.core.assets import procedural_table_mesh, sample_surface_points
+    from roomflow.core.assets import procedural_table_mesh
 
-    rng = np.random.default_rng(0)
-    samples = []
-    for table in tables:
-        if table.procedural is None or "low_confidence" in table.flags:
-            continue
-        mesh = procedural_table_mesh(table.procedural)
-        mesh.apply_transform(Pose(position=table.position, yaw_deg=table.yaw_deg).to_matrix())
-        samples.append(sample_surface_points(mesh, spacing_m, rng)[0])
-    return cKDTree(np.concatenate(samples)) if samples else None
+    return _surface_tree([t for t in tables if t.procedural is not None],
+                         lambda table: procedural_table_mesh(table.procedural), spacing_m)
 
 
 def chair_surface_tree(chairs: list[Placement], spacing_m: float = 0.01) -> cKDTree | None:
     """KD-tree of points every ~``spacing_m`` on the fitted chairs' template meshes (not the
     low-confidence ones), or None."""
-    from roomflow.core.assets import sample_surface_points
     from roomflow.fit.templates import template_mesh
+
+    return _surface_tree([c for c in chairs if c.template_id is not None],
+                         lambda chair: template_mesh(chair.template_id).copy(), spacing_m)
+
+
+def _surface_tree(placements: list[Placement], mesh_of, spacing_m: float) -> cKDTree | None:
+    """KD-tree of surface samples of each confident placement's mesh (``mesh_of``: its mesh in the object
+    frame, a copy it may move), posed in the room; None when no placement is confident."""
+    from roomflow.core.assets import sample_surface_points
 
     rng = np.random.default_rng(0)
     samples = []
-    for chair in chairs:
-        if chair.template_id is None or "low_confidence" in chair.flags:
+    for placement in placements:
+        if "low_confidence" in placement.flags:
             continue
-        mesh = template_mesh(chair.template_id).copy()
-        mesh.apply_transform(Pose(position=chair.position, yaw_deg=chair.yaw_deg).to_matrix())
+        mesh = mesh_of(placement)
+        mesh.apply_transform(Pose(position=placement.position, yaw_deg=placement.yaw_deg).to_matrix())
         samples.append(sample_surface_points(mesh, spacing_m, rng)[0])
     return cKDTree(np.concatenate(samples)) if samples else None
 

@@ -299,7 +299,8 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     table_points = {id(p): f.points for f, p in zip(tables, fitted_tables)}
     on_chairs = [p for p in placements if p.category == "table" and id(p) in table_points
                  and share_on_tables(table_points[id(p)], chair_tree, params.on_table_distance_m) >= params.on_table_share]
-    placements = [p for p in placements if not any(p is q for q in on_chairs)]
+    dropped = {id(p) for p in on_chairs}
+    placements = [p for p in placements if id(p) not in dropped]
     report.steps["table_on_chair_dropped"] = len(on_chairs)
     report.timings_s["fitting"] = time.perf_counter() - started
     report.timings_s["per_chair"] = chair_time / len(chairs) if chairs else 0.0
