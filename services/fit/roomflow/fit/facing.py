@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from roomflow.fit.fragments import Fragment, oriented_footprint
+from roomflow.fit.linkage import single_linkage
 
 
 @dataclass(frozen=True)
@@ -122,29 +123,19 @@ def _evidence(fragment: Fragment, floor_z: float, depth_m: float, settings: Faci
 def _rows(evidence: list[_Evidence], settings: FacingSettings) -> list[int | None]:
     """Row index per chair (None: no axis), by single linkage of parallel, in-line neighbours."""
     index = [i for i, e in enumerate(evidence) if e.normal is not None]
-    parent = {i: i for i in index}
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
     cos_limit = math.cos(math.radians(settings.row_angle_deg))
-    for a_pos, a in enumerate(index):
-        for b in index[a_pos + 1:]:
-            ea, eb = evidence[a], evidence[b]
-            if abs(float(ea.normal @ eb.normal)) < cos_limit:
-                continue
-            step = eb.centre - ea.centre
-            if np.linalg.norm(step) > settings.row_gap_m:
-                continue
-            across = max(abs(float(step @ ea.normal)), abs(float(step @ eb.normal)))
-            if across <= settings.row_offset_m:
-                parent[root(a)] = root(b)
-    roots = sorted({root(i) for i in index})
-    number = {r: k for k, r in enumerate(roots)}
-    return [number[root(i)] if e.normal is not None else None for i, e in enumerate(evidence)]
+
+    def in_line(a_pos: int, b_pos: int) -> bool:
+        ea, eb = evidence[index[a_pos]], evidence[index[b_pos]]
+        if abs(float(ea.normal @ eb.normal)) < cos_limit:
+            return False
+        step = eb.centre - ea.centre
+        if np.linalg.norm(step) > settings.row_gap_m:
+            return False
+        return max(abs(float(step @ ea.normal)), abs(float(step @ eb.normal))) <= settings.row_offset_m
+
+    labels = dict(zip(index, single_linkage(len(index), in_line).tolist()))
+    return [labels.get(i) for i in range(len(evidence))]
 
 
 def decide_facings(fragments: list[Fragment], floors: list[float], depth_m: float,

@@ -34,6 +34,8 @@ import numpy as np
 from roomflow.core.contracts.scene import ProceduralTable
 from roomflow.fit.chair_fit import Placement
 from roomflow.fit.fragments import Fragment
+from roomflow.fit.linkage import single_linkage
+from roomflow.fit.registration import angle_difference_deg
 
 
 @dataclass(frozen=True)
@@ -73,8 +75,7 @@ class _Row:
 
 
 def _parallel(a: float, b: float, limit: float) -> bool:
-    difference = abs(a - b) % 180.0
-    return min(difference, 180.0 - difference) <= limit
+    return angle_difference_deg(a, b, period=180.0) <= limit
 
 
 def _median_axis(yaws: list[float]) -> float:
@@ -97,32 +98,23 @@ def best_window(values: np.ndarray, size: float, step: float = 0.01) -> float:
 def table_rows(tables: list[Placement], settings: TableRowSettings = TableRowSettings()) -> list[_Row]:
     """Rows of fitted tables (single linkage of parallel tables in line across the room's direction for
     them), at least ``min_row_tables`` each; sized like the room's tables parallel to them."""
-    parent = list(range(len(tables)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
     # the room's direction and size for tables parallel to each (a room's tables share them; one
     # row of sparse tops alone under-sizes its tables and tilts its line)
     alike = [[t for t in tables if _parallel(t.yaw_deg, table.yaw_deg, settings.row_angle_deg)] for table in tables]
     direction = [_median_axis([t.yaw_deg for t in group]) for group in alike]
     widths = [float(np.median([t.size[1] for t in group])) for group in alike]
-    for i, a in enumerate(tables):
-        for j in range(i + 1, len(tables)):
-            b = tables[j]
-            if not _parallel(a.yaw_deg, b.yaw_deg, settings.row_angle_deg):
-                continue
-            yaw = math.radians(direction[i])
-            across = np.array([-math.sin(yaw), math.cos(yaw)])
-            offset = abs(float((np.asarray(b.position[:2]) - np.asarray(a.position[:2])) @ across))
-            if offset <= 0.5 * widths[i]:
-                parent[root(i)] = root(j)
+
+    def in_line(i: int, j: int) -> bool:
+        a, b = tables[i], tables[j]
+        if not _parallel(a.yaw_deg, b.yaw_deg, settings.row_angle_deg):
+            return False
+        yaw = math.radians(direction[i])
+        across = np.array([-math.sin(yaw), math.cos(yaw)])
+        return abs(float((np.asarray(b.position[:2]) - np.asarray(a.position[:2])) @ across)) <= 0.5 * widths[i]
+
     groups: dict[int, list[int]] = {}
-    for i in range(len(tables)):
-        groups.setdefault(root(i), []).append(i)
+    for i, label in enumerate(single_linkage(len(tables), in_line)):
+        groups.setdefault(int(label), []).append(i)
     rows = []
     for members in groups.values():
         if len(members) < settings.min_row_tables:
