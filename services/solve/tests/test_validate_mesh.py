@@ -66,3 +66,9 @@ def test_export_writes_plain_cases_openfoam_reads(tmp_path):
 
     run_foam_app("postProcess", case, ["-func", "mag(age)", "-latestTime"], log_path=tmp_path / "log.post")
     assert (time_dir / "mag(age)").exists()  # OpenFOAM read the gzipped field as it is
+    # the solve's own dictionaries, not the mesh stage's: its relaxation (0.9), and the physics simpleFoam needs
+    assert "U               0.9;" in (case / "system/fvSolution").read_text()
+    assert (case / "constant/transportProperties").exists() and (case / "0/U").exists()
+    run_foam_app("simpleFoam", case, ["-postProcess", "-func", "wallShearStress", "-latestTime"],
+                 log_path=tmp_path / "log.wallShearStress")
+    assert (time_dir / "wallShearStress").exists()

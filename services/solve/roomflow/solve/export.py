@@ -1,19 +1,23 @@
 """``roomflow export RUN --out DIR``: every solved configuration of a run as a plain OpenFOAM case.
 
 RUN is a run's output folder (``roomflow run``, ``whatif``, ``validate ...``: ``manifest.json`` and
-``store/`` inside). For each ``solve`` step the meshed case it read (the mesh stage's ``case``)
-and the fields it saved (``results/fields``: U, p, nut, k, epsilon/omega and the age of air,
-gzipped, which OpenFOAM and ParaView read as they are) become ``DIR/<configuration>/`` with the
-solved time folder and an empty ``<configuration>.foam`` for ParaView's reader.
+``store/`` inside). For each ``solve`` step the meshed case it read (the mesh stage's ``case``),
+the dictionaries it ran (``results/setup``: system/, constant/ without the mesh, 0/) and the fields
+it saved (``results/fields``: U, p, nut, k, epsilon/omega and the age of air, gzipped, which
+OpenFOAM and ParaView read as they are) become ``DIR/<configuration>/`` with the solved time folder
+and an empty ``<configuration>.foam`` for ParaView's reader: a case simpleFoam re-runs as it is.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import shutil
 from pathlib import Path
 
 from roomflow.core.errors import InputError
+
+log = logging.getLogger(__name__)
 
 
 def export_run(run_dir: Path, out_dir: Path) -> list[Path]:
@@ -47,6 +51,12 @@ def export_run(run_dir: Path, out_dir: Path) -> list[Path]:
         if case.exists():
             shutil.rmtree(case)
         store.materialize(record.job.inputs["case"], case)
+        setup = results / "setup"
+        if setup.is_dir():  # the solve's own dictionaries replace the mesh stage's (solve v8 on)
+            shutil.copytree(setup, case, dirs_exist_ok=True)
+        else:
+            log.warning("export: %s (a solve before v8) kept no dictionaries: %s has the mesh stage's system/ and "
+                        "no constant/*Properties; re-run the solve for a case simpleFoam re-runs", record.step, case)
         for path in case.rglob("*"):
             if path.is_file():
                 path.chmod(0o644)

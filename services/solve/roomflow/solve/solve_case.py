@@ -219,6 +219,21 @@ def _save_fields(folder: Path, time_dir: Path, age_dir: Path | None = None) -> N
     (folder / "time").write_text(time_dir.name)
 
 
+SETUP_SKIPPED = ("polyMesh", "triSurface", "extendedFeatureEdgeMesh")  # the mesh case's own, exported from it
+
+
+def _save_setup(folder: Path, steady: Path) -> None:
+    """The steady case's dictionaries as the solve ran them (system/, constant/ without the mesh, 0/),
+    for ``roomflow export``: the meshed case's own system/ holds the mesh stage's dictionaries."""
+    for part in ("system", "constant", "0"):
+        for path in sorted((steady / part).rglob("*")):
+            relative = path.relative_to(steady)
+            if path.is_file() and not set(relative.parts) & set(SETUP_SKIPPED):
+                target = folder / relative
+                target.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(path, target)
+
+
 def _write_csv(path: Path, header: list[str], rows) -> None:
     with open(path, "w", newline="") as handle:
         writer = csv.writer(handle)
@@ -338,6 +353,7 @@ def solve_case(case_dir: Path, params: SolveParams, work_dir: Path, results_dir:
                               age["cells"] if age is not None else None).items():
         _write_csv(results_dir / name, columns, rows.tolist())
     _save_fields(results_dir / "fields", steady / steady_time, age_dir=(work_dir / "age") if age is not None else None)
+    _save_setup(results_dir / "setup", steady)
     results_seconds = time.perf_counter() - started
     walls.update(simple=simple_log.wall_seconds, scalar=scalar_log.wall_seconds,
                  age=age_log.wall_seconds if age_log is not None else 0.0,

@@ -9,10 +9,11 @@ from roomflow.solve.solve_case import SolveParams
 from roomflow.core.stages import StageContext, stage
 
 
-@stage("solve", version="7", params=SolveParams, inputs={"case": "meshed case folder from the mesh stage"},
+@stage("solve", version="8", params=SolveParams, inputs={"case": "meshed case folder from the mesh stage"},
        outputs={"results": "folder: case_info.json, probes.csv, volume_average.csv, outlet_flux.csv, "
                            "slice_horizontal.csv, slice_vertical.csv (x y z Ux Uy Uz age_s), residuals.csv, "
-                           "fields/ (solved U p nut k epsilon age, gzipped); no logs or timings: its bytes, "
+                           "fields/ (solved U p nut k epsilon age, gzipped), setup/ (system/, constant/ without the mesh, 0/ as "
+                           "the solve ran them); no logs or timings: its bytes, "
                            "hence the metrics step's cache key, depend only on the case and params",
                 "logs": "the OpenFOAM logs of the solve (log.simpleFoam, log.pimpleFoam.scalar ...; no step "
                         "reads them)",
