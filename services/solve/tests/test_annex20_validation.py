@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from roomflow.solve.annex20 import Annex20Params, MESHES, block_mesh_dict
+from roomflow.solve.annex20 import Annex20Params, MESHES, block_mesh_dict, mesh_spec, write_case
 from roomflow.solve.annex20_reference import measured_profile, measured_stations
 from roomflow.solve.validate_annex20 import Annex20Summary, validate_annex20
 
@@ -44,6 +44,25 @@ def test_block_mesh_puts_the_slot_and_the_outlet_on_the_right_walls():
     assert np.allclose(inlet[:, 0], 0.0) and inlet[:, 1].min() == pytest.approx(3.0 - 0.168) and inlet[:, 1].max() == 3.0
     assert np.allclose(outlet[:, 0], 9.0) and outlet[:, 1].min() == 0.0 and outlet[:, 1].max() == pytest.approx(0.48)
     assert patches["frontAndBack"]["type"] == "empty" and len(patches["frontAndBack"]["faces"]) == 6
+
+
+def test_3d_geometry_is_half_the_room_with_a_side_wall_and_a_centre_symmetry_plane(tmp_path):
+    """Nielsen's room is W = H wide: the 3d case spans z 0..W/2, the side wall at z = 0 is a wall, the
+    centre plane a symmetry plane in every field, and the profiles are sampled in that plane."""
+    params = Annex20Params(geometry="3d")
+    spec = mesh_spec("coarse", params)
+    assert spec.nz > 1 and spec.cells == MESHES["coarse"].cells * spec.nz
+    entries = block_mesh_dict(params, spec)
+    vertices = np.array(entries["vertices"])
+    patches = {p["__name__"]: p for p in entries["boundary"]}
+    assert "frontAndBack" not in patches and patches["centrePlane"]["type"] == "symmetryPlane"
+    assert np.allclose(vertices[list(patches["centrePlane"]["faces"][0])][:, 2], 1.5)
+    assert any(np.allclose(vertices[list(face)][:, 2], 0.0) for face in patches["walls"]["faces"])
+    write_case(tmp_path, params, spec)
+    for field in ("U", "p", "k", "epsilon", "nut"):
+        text = (tmp_path / "0" / field).read_text()
+        assert "centrePlane" in text and "symmetryPlane" in text.split("centrePlane", 1)[1].split("}", 1)[0]
+    assert "(3.0 0.0 1.49" in (tmp_path / "system/controlDict").read_text()  # x/H = 1 line, just inside the plane
 
 
 @pytest.mark.slow

@@ -138,11 +138,13 @@ class InletPatch(BaseModel):
 
 class PatchGroups(BaseModel):
     """Which mesh patches get which boundary condition. Every patch not named here is a wall
-    (noSlip + wall functions); ``empty`` patches are the front/back of a 2D case."""
+    (noSlip + wall functions); ``empty`` patches are the front/back of a 2D case, ``symmetry``
+    patches mirror planes (symmetryPlane for every field)."""
 
     inlets: list[InletPatch]
     outlets: list[str]
     empty: list[str] = Field(default_factory=list)
+    symmetry: list[str] = Field(default_factory=list)
 
 
 class SteadyNumerics(StageParams):
@@ -264,6 +266,8 @@ def boundary_fields(groups: PatchGroups, model: str = "kEpsilon", initial_k: flo
                 boundary[outlet] = {"type": "zeroGradient"}
         for empty in groups.empty:
             boundary[empty] = {"type": "empty"}
+        for plane in groups.symmetry:
+            boundary[plane] = {"type": "symmetryPlane"}
         foam_class = "volVectorField" if name == "U" else "volScalarField"
         result[name] = (foam_class, internal[name], boundary)
     return result

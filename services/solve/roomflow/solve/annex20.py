@@ -4,7 +4,10 @@ Geometry (OpenFOAM frame here: x along the room, y up, z the one-cell thickness,
 H = 3.0, L = 3 H, inlet slot at the top of the left wall (height h = 0.056 H), outlet at the
 bottom of the right wall (height t = 0.16 H), U_in = 0.455 m/s (Re = U_in h / nu ~ 5100).
 Three blocks stacked in y (outlet band, middle, inlet band), graded towards every wall and
-towards the slot edges; front/back ``empty``. Fields, schemes and solver settings come from
+towards the slot edges. ``geometry="2d"``: one cell thick, front/back ``empty`` (the usual 2D
+reading of the benchmark). ``geometry="3d"``: the benchmark room's width W = H (Nielsen 1990:
+W / H = 1, both slots spanning the width) as its half, side wall at z = 0 (graded towards it) and
+a symmetry plane at z = W / 2 where the profiles are sampled (the measurements are in that plane). Fields, schemes and solver settings come from
 :mod:`roomflow.core.foam` (the same code as the room cases); simpleFoam runs until the
 residual controls are met or the iteration budget ends.
 """
@@ -47,6 +50,10 @@ class Annex20Params(BaseModel):
     turbulence_residual_target: float = Field(
         default=5e-5, gt=0, description="... and those of k and epsilon/omega (k plateaus near 1.5e-5 on the fine mesh)")
     thickness_m: float = Field(default=0.1, gt=0, description="one-cell thickness of the 2D case, m")
+    geometry: Literal["2d", "3d"] = Field(
+        default="2d", description="2d: one cell thick, front/back empty; 3d: half the room's width, side wall "
+                                  "and centre symmetry plane")
+    width_over_h: float = Field(default=1.0, gt=0, description="room width W / H (3d; Nielsen 1990: 1.0)")
     wall_nut: Literal["nutkWallFunction", "nutUSpaldingWallFunction"] = Field(
         default="nutUSpaldingWallFunction", description="nut wall function on the walls")
 
@@ -81,10 +88,12 @@ class MeshSpec(BaseModel):
     band_expansion: float = Field(default=4.0, gt=0, description="growth away from the slot/outlet edges (middle band)")
     floor_expansion: float = Field(default=2.0, gt=0, description="growth up from the floor in the outlet band")
     ceiling_expansion: float = Field(default=4.0, gt=0, description="growth down from the ceiling in the slot band")
+    nz: int = Field(default=1, ge=1, description="cells from the side wall to the centre plane (3d; 1 in 2d)")
+    side_expansion: float = Field(default=6.0, gt=0, description="growth away from the side wall (3d)")
 
     @property
     def cells(self) -> int:
-        return self.nx * (self.ny_outlet + self.ny_middle + self.ny_inlet)
+        return self.nx * (self.ny_outlet + self.ny_middle + self.ny_inlet) * self.nz
 
 
 #: a refinement series: each level about 1.5x the cells per direction of the one before
@@ -93,6 +102,14 @@ MESHES: dict[str, MeshSpec] = {
     "medium": MeshSpec(nx=90, ny_outlet=12, ny_middle=45, ny_inlet=18),
     "fine": MeshSpec(nx=135, ny_outlet=18, ny_middle=68, ny_inlet=27),
 }
+#: cells across the half width in the 3d geometry, per mesh of the series (same 1.5x steps)
+MESH_NZ: dict[str, int] = {"coarse": 12, "medium": 18, "fine": 27}
+
+
+def mesh_spec(mesh: str, params: "Annex20Params") -> MeshSpec:
+    """The series' mesh ``mesh`` for the case's geometry (2d: one cell thick)."""
+    spec = MESHES[mesh]
+    return spec.model_copy(update={"nz": MESH_NZ[mesh]}) if params.geometry == "3d" else spec
 
 
 def _grading_x(spec: MeshSpec) -> str:
@@ -105,7 +122,8 @@ def block_mesh_dict(params: Annex20Params, spec: MeshSpec) -> dict:
     """blockMeshDict entries: 3 blocks stacked in y, patches inlet/outlet/walls/frontAndBack."""
     height, length = params.height_m, params.length_over_h * params.height_m
     levels = [0.0, params.outlet_over_h * height, height - params.slot_m, height]
-    z = (0.0, params.thickness_m)
+    three_d = params.geometry == "3d"
+    z = (0.0, params.width_over_h * height / 2 if three_d else params.thickness_m)
 
     def vertex(i: int, j: int, k: int) -> int:
         return k * 8 + j * 2 + i
@@ -120,8 +138,9 @@ def block_mesh_dict(params: Annex20Params, spec: MeshSpec) -> dict:
     for band in range(3):
         local = [vertex(0, band, 0), vertex(1, band, 0), vertex(1, band + 1, 0), vertex(0, band + 1, 0),
                  vertex(0, band, 1), vertex(1, band, 1), vertex(1, band + 1, 1), vertex(0, band + 1, 1)]
-        blocks.append(f"hex ({' '.join(map(str, local))}) ({spec.nx} {band_cells[band]} 1) "
-                      f"simpleGrading ({_grading_x(spec)} {band_grading[band]} 1)")
+        blocks.append(f"hex ({' '.join(map(str, local))}) ({spec.nx} {band_cells[band]} {spec.nz}) "
+                      f"simpleGrading ({_grading_x(spec)} {band_grading[band]} "
+                      f"{spec.side_expansion if three_d else 1!r})")
         faces[band] = {name: tuple(local[i] for i in idx) for name, idx in {
             "xmin": (0, 4, 7, 3), "xmax": (1, 2, 6, 5), "ymin": (0, 1, 5, 4), "ymax": (3, 7, 6, 2),
             "zmin": (0, 3, 2, 1), "zmax": (4, 5, 6, 7)}.items()}
@@ -130,16 +149,22 @@ def block_mesh_dict(params: Annex20Params, spec: MeshSpec) -> dict:
         {"__name__": "outlet", "type": "patch", "faces": [faces[0]["xmax"]]},
         {"__name__": "walls", "type": "wall", "faces": [faces[0]["xmin"], faces[1]["xmin"], faces[1]["xmax"],
                                                        faces[2]["xmax"], faces[0]["ymin"], faces[2]["ymax"]]},
-        {"__name__": "frontAndBack", "type": "empty",
-         "faces": [faces[b][side] for b in range(3) for side in ("zmin", "zmax")]},
     ]
+    if three_d:  # side wall at z = 0, the room's centre plane at z = W / 2
+        boundary[2]["faces"] += [faces[b]["zmin"] for b in range(3)]
+        boundary.append({"__name__": "centrePlane", "type": "symmetryPlane", "faces": [faces[b]["zmax"] for b in range(3)]})
+    else:
+        boundary.append({"__name__": "frontAndBack", "type": "empty",
+                         "faces": [faces[b][side] for b in range(3) for side in ("zmin", "zmax")]})
     return {"scale": 1, "vertices": vertices, "blocks": blocks, "edges": [], "boundary": boundary,
             "mergePatchPairs": []}
 
 
 def sample_lines_function(params: Annex20Params, points: int = 301) -> dict:
-    """``sets`` function object: vertical lines at x / H = 1 and 2 (cellPoint interpolation)."""
-    height, mid_z = params.height_m, params.thickness_m / 2
+    """``sets`` function object: vertical lines at x / H = 1 and 2 (cellPoint interpolation), in
+    the middle of the 2D slab or (3d) just inside the centre plane."""
+    height = params.height_m
+    mid_z = params.width_over_h * height / 2 * (1 - 1e-4) if params.geometry == "3d" else params.thickness_m / 2
     sets = [{"__name__": f"x{station:g}", "type": "uniform", "axis": "y", "start": (station * height, 0.0, mid_z),
              "end": (station * height, height, mid_z), "nPoints": points} for station in STATIONS]
     return {"type": "sets", "libs": '("libsampling.so")', "writeControl": "writeTime",
@@ -152,7 +177,7 @@ def write_case(case_dir: Path, params: Annex20Params, spec: MeshSpec) -> None:
     groups = foam.PatchGroups(
         inlets=[foam.InletPatch(name="inlet", velocity=(params.inlet_velocity, 0.0, 0.0),
                                 k=params.inlet_k, epsilon=params.inlet_epsilon)],
-        outlets=["outlet"], empty=["frontAndBack"])
+        outlets=["outlet"], **({"symmetry": ["centrePlane"]} if params.geometry == "3d" else {"empty": ["frontAndBack"]}))
     physics = foam.PhysicsParams(turbulence_model=params.turbulence_model, nu=params.nu,
                                  iterations=params.max_iterations, initial_k=params.inlet_k,
                                  initial_epsilon=params.inlet_epsilon)
@@ -217,7 +242,7 @@ def run_annex20(case_dir: Path, mesh: str, params: Annex20Params | None = None,
     params = params or Annex20Params()
     if mesh not in MESHES:
         raise RoomflowError(f"annex20: unknown mesh {mesh!r}", hint=f"use one of {', '.join(MESH_NAMES)}")
-    spec = MESHES[mesh]
+    spec = mesh_spec(mesh, params)
     case_dir = Path(case_dir)
     case_dir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()

@@ -13,11 +13,12 @@ def cmd_annex20(args: argparse.Namespace) -> int:
     from roomflow.solve.validate_annex20 import validate_annex20
 
     overrides = {"turbulence_model": args.turbulence_model, "inlet_turbulence_intensity": args.inlet_tu,
-                 "inlet_length_scale_over_slot": args.inlet_length_scale, "max_iterations": args.max_iterations}
+                 "inlet_length_scale_over_slot": args.inlet_length_scale, "max_iterations": args.max_iterations,
+                 "geometry": args.geometry}
     params = Annex20Params(**{k: v for k, v in overrides.items() if v is not None})
     meshes = list(MESH_NAMES) if args.mesh == "all" else [args.mesh]
     summary = validate_annex20(Path(args.out), meshes, params, progress=Progress("annex20"))
-    print(f"IEA Annex 20, {params.turbulence_model}, Re {params.reynolds:.0f} -> {args.out}")
+    print(f"IEA Annex 20 ({params.geometry}), {params.turbulence_model}, Re {params.reynolds:.0f} -> {args.out}")
     stations = list(summary.meshes[0].rmse) if summary.meshes else []
     print(f"{'mesh':8} {'cells':>7} {'iters':>6} {'conv':>5} "
           + " ".join(f"{'RMSE ' + s:>11}" for s in stations) + f" {'y+max':>6} {'solve s':>8}")
@@ -72,6 +73,8 @@ def register(commands) -> None:
     annex.add_argument("--inlet-tu", type=float, default=None, help="inlet turbulence intensity (fraction)")
     annex.add_argument("--inlet-length-scale", type=float, default=None, help="inlet length scale / slot height")
     annex.add_argument("--max-iterations", type=int, default=None, help="SIMPLE iteration budget")
+    annex.add_argument("--geometry", choices=["2d", "3d"], default=None,
+                       help="2d: one cell thick (default); 3d: half the room's width W = H with a centre symmetry plane")
     annex.set_defaults(func=cmd_annex20)
     turb = which.add_parser("turbulence", help="t50 spread across kEpsilon, realizableKE, kOmegaSST for a scene")
     turb.add_argument("--scene", required=True, help="scene.json")

@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from roomflow.core.progress import Progress
-from roomflow.solve.annex20 import MESHES, STATIONS, Annex20Params, Annex20Run, profile_rmse, run_annex20
+from roomflow.solve.annex20 import MESHES, STATIONS, Annex20Params, Annex20Run, mesh_spec, profile_rmse, run_annex20
 from roomflow.solve.annex20_reference import measured_profile
 
 log = logging.getLogger("roomflow.solve.validate_annex20")
@@ -39,7 +39,7 @@ class MeshResult(BaseModel):
 
 
 class Annex20Summary(BaseModel):
-    case: str = "IEA Annex 20 2D (Nielsen 1990)"
+    case: str = "IEA Annex 20 two-dimensional test case (Nielsen 1990)"
     params: Annex20Params
     inlet_k: float = Field(description="m^2/s^2")
     inlet_epsilon: float = Field(description="m^2/s^3")
@@ -94,7 +94,7 @@ def _summary_html(summary: Annex20Summary, plots: list[Path]) -> str:
                      for p in plots)
     verdict = "meets" if summary.meets_target else "MISSES"
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>Annex 20 validation</title></head><body>"
-            f"<h1>{html.escape(summary.case)}</h1><p>Re = {summary.reynolds:.0f}, "
+            f"<h1>{html.escape(summary.case)}</h1><p>{summary.params.geometry} geometry, Re = {summary.reynolds:.0f}, "
             f"{summary.params.turbulence_model}, inlet Tu {summary.params.inlet_turbulence_intensity:.0%}, "
             f"l = {summary.params.inlet_length_scale_over_slot:g} h, walls {summary.params.wall_nut}. "
             f"Finest mesh {verdict} the target RMSE &le; {summary.rmse_target} at x/H = "
@@ -112,7 +112,7 @@ def validate_annex20(out_dir: Path, meshes: list[str], params: Annex20Params | N
     results: list[MeshResult] = []
     ordered = [m for m in MESHES if m in meshes]
     for mesh in ordered:
-        log.info("annex20: %s mesh (%d cells)", mesh, MESHES[mesh].cells)
+        log.info("annex20: %s mesh (%d cells)", mesh, mesh_spec(mesh, params).cells)
         run = run_annex20(out_dir / "cases" / mesh, mesh, params, progress=progress)
         for station in STATIONS:
             write_profile_csv(out_dir / f"profile_{mesh}_{_station_tag(station)}.csv", *run.profiles[station])
