@@ -17,6 +17,7 @@ from roomflow.core.formats.cloud import CloudWriter, make_cloud, open_cloud, wri
 from roomflow.nerf.nerfstudio_backend import NerfstudioParams, crop_box, run_nerfstudio
 from roomflow.nerf.oracle_cloud import OracleParams, oracle_chunks
 from roomflow.nerf.multiview import MultiviewParams, dense_multiview
+from roomflow.nerf.planes import PlaneProjectionParams, project_onto_local_planes
 from roomflow.nerf.stereo import StereoParams, dense_stereo, room_box
 from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
@@ -36,6 +37,8 @@ class NerfParams(StageParams):
         "stereo: re-cut the views at this size from the equirect frames (input frames) with the SfM poses and scaled "
         "intrinsics, so SfM runs on small views and the dense step on large ones; multiview: the size of its "
         "rectified views (unless multiview.size_px); None: sfm's view size"))
+    planes: PlaneProjectionParams = Field(default_factory=PlaneProjectionParams, description=(
+        "stereo and multiview clouds: points move onto the plane fitted to their 15 cm cell (roomflow.nerf.planes)"))
     export_ply: bool = Field(default=False, description="also write cloud.ply (for people)")
     quality_points: int = Field(default=200_000, ge=1000, description="points sampled for the truth distance")
 
@@ -47,7 +50,7 @@ def load_cameras(path: Path) -> CameraSet:
         raise InputError(f"{path}: not a camera set: {error}", hint="give the `cameras` output of sfm") from None
 
 
-@stage("nerf", version="8", params=NerfParams,
+@stage("nerf", version="9", params=NerfParams,
        inputs={"cameras": "CameraSet JSON (room frame)", "views": "folder of the view JPEGs",
                "sparse": "sparse SfM points (cloud .npy)", "capture": "synthetic capture (oracle, truth report)",
                "frames": "ingest frames folder (equirect; needed by view_size_px and backend multiview)"},
@@ -101,6 +104,8 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
             keep = crop_box(points, *room_box(sparse), params.nerfstudio.crop_margin_m)
             report["nerfstudio"] = {"exported": len(points), "kept_after_crop": int(keep.sum())}
             chunks = iter([(points[keep].astype(np.float32), colors[keep])])
+    if params.backend in ("stereo", "multiview") and params.planes.enabled:
+        chunks, report["plane_projection"] = _projected(chunks, params.planes)
     path = ctx.output_path("cloud.npy")
     with CloudWriter(path) as writer:
         for xyz, rgb in chunks:
@@ -121,6 +126,17 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
     outputs["report"] = report_path
     ctx.figures.update(points=count, **{f"truth_{k}": v for k, v in report.get("truth", {}).get("fitted", {}).items()})
     return outputs
+
+
+def _projected(chunks: Iterator, params: PlaneProjectionParams) -> tuple[Iterator, dict]:
+    """The fused cloud in one chunk, its points moved onto their local planes; and what moved."""
+    parts = list(chunks)
+    if not parts:
+        return iter(()), {"moved_share": 0.0}
+    xyz = np.concatenate([part[0] for part in parts])
+    rgb = np.concatenate([part[1] for part in parts])
+    projected, moved = project_onto_local_planes(xyz, params)
+    return iter([(projected, rgb)]), {"moved_share": moved, "cell_m": params.cell_m}
 
 
 def _recut(ctx: StageContext, cameras: CameraSet, size_px: int) -> tuple[CameraSet, Path]:
