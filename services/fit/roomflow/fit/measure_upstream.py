@@ -180,7 +180,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--metres-per-frame", type=float, default=None,
                         help="random rooms: frame spacing along the walk, m (default the generator's 0.8)")
     parser.add_argument("--frames", type=int, default=24)
-    parser.add_argument("--width", type=int, default=1536)
+    parser.add_argument("--width", type=int, default=3072, help="equirect width, px (the demo capture's)")
     parser.add_argument("--work", type=Path, default=Path("/tmp/roomflow-fit-upstream"))
     parser.add_argument("--config", default=str(ACCURACY_CHAIN), help="run config file, or demo")
     parser.add_argument("--backend", action="append", default=[], metavar="STAGE=NAME",

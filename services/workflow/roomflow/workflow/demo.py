@@ -15,8 +15,10 @@ from pathlib import Path
 
 from roomflow.core.runs.config import NAMED_CONFIGS, RunConfig, load_run_config
 
-#: the synthetic capture of the demo: preset, 360 frames, equirect width (px)
-DEMO_CAPTURE = {"preset": "classroom-mixed", "frames": 24, "width": 1536, "seed": 0}
+#: the synthetic capture of the demo: preset, 360 frames, equirect width (px). 3072 px (a 360 camera
+#: records 5760): SfM still cuts 480 px views from it, the dense step 720 px ones (demo.yaml); at
+#: 1536 px a 480 px view is already at the frame's own resolution and larger ones add nothing
+DEMO_CAPTURE = {"preset": "classroom-mixed", "frames": 24, "width": 3072, "seed": 0}
 
 
 def demo_config() -> RunConfig:

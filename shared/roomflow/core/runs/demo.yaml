@@ -12,7 +12,10 @@ params:
   # issue 16, nerf v7: plain stereo (no consistency_views) stays the demo's backend. Measured on make demo's upstream:
   # its >= 3-view check gives 95 % within 2 cm but keeps 5 k seat/top points of 75 k (24 frames: a seat is seen by one
   # pair), and fit then finds 13 of 32 chairs and 1 of 17 tables; multiview: 83.5 % within 2 cm, seat/top 0.05x
-  nerf: {stereo: {min_maps: 1, neighbours: 4, min_checks: 8, check_tolerance: 0.02, min_agree_share: 0.85,
+  # issue 16, nerf v9: dense views re-cut at 720 px from the 3072 px frames with SfM's poses (SfM stays at 480 px);
+  # measured on classroom-mixed (3072 px, 24 frames): 720 px 86.6 % within 2 cm before the plane projection, 113 k
+  # seat/top points, 58 s; 960 px 82.8 %, 76 k, 80 s
+  nerf: {view_size_px: 720, stereo: {min_maps: 1, neighbours: 4, min_checks: 8, check_tolerance: 0.02, min_agree_share: 0.85,
                   max_baseline_m: 2.0, check_min_disparity_px: 1.0, max_depth_error_m: 0.02}}
   # SIMPLE cap 500: an empty room converges (SIMPLEC relaxation 0.9; classroom truth: 379 iterations); the furnished
   # one does not settle on this coarse mesh and is averaged over iterations 301-500, which is still too short at
