@@ -149,8 +149,10 @@ def match_height(levelling: Levelling, points: np.ndarray, height: float, stray_
                  min_end_points: int = 10) -> bool:
     """Move floor and ceiling onto the ``height``-long span (sfm units, e.g. a measured room height over
     the marker scale) that holds the most points, when the found floor and ceiling leave out more than
-    ``stray_share`` of the points, that span leaves out at most half as many, and both its ends hold at
-    least ``min_end_points`` points within the plane threshold. Returns whether it moved.
+    ``stray_share`` of the points, that span takes in at least ``min_end_points`` more of them, and both
+    its ends hold at least ``min_end_points`` points within the plane threshold. Returns whether it moved.
+    (The caller asks only when the markers and the given height disagree: the found pair is in doubt, so
+    the span need not halve the stray points; SfM's own outliers, about 1 %, stay stray either way.)
 
     A floor SfM barely saw (classroom-chairs through the demo chain: 30 floor points under 47 chairs)
     is not among the planes, and the lowest wide plane is the seats; the span of the given height then
@@ -170,7 +172,7 @@ def match_height(levelling: Levelling, points: np.ndarray, height: float, stray_
     stray_span = len(heights) - int(best)
     levelling.notes.update(height_match_stray_found=stray_found, height_match_stray_span=stray_span)
     both_ends = ends.min(axis=1) >= min_end_points
-    if stray_found <= stray_share * len(heights) or stray_span > 0.5 * stray_found or not both_ends.any():
+    if stray_found <= stray_share * len(heights) or stray_span > stray_found - min_end_points or not both_ends.any():
         return False
     floor = float(plateau[both_ends][int(np.argmax(ends[both_ends].sum(axis=1)))])
     levelling.floor = _settle(heights, floor, levelling.threshold)
