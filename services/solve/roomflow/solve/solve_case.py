@@ -3,7 +3,8 @@
 
 Results layout (the metrics stage reads it; see :func:`solve_case`): ``case_info.json``,
 ``probes.csv``, ``volume_average.csv``, ``outlet_flux.csv``, ``slice_horizontal.csv``,
-``slice_vertical.csv``, ``residuals.csv`` and ``fields/``: only what the inputs determine, so two
+``slice_vertical.csv``, ``residuals.csv``, ``fields/`` and ``setup/`` (the dictionaries the solve
+ran, for ``roomflow export``): only what the inputs determine, so two
 runs of one solve step give one results hash (and metrics one cache key). The OpenFOAM logs go to
 a separate ``logs`` folder and the wall/CPU times to ``timings.json`` (:class:`SolveTimings`).
 """
