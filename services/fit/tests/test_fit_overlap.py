@@ -38,3 +38,19 @@ def test_lower_fitness_of_an_overlapping_pair_is_dropped():
     other = Placement("table", (0.1, 0, 0), 0.0, (1, 1, 1), 0.1)
     kept, _ = drop_overlaps([a, other])
     assert len(kept) == 2  # different categories (a chair tucked under a table) never compete
+
+
+def test_chairs_overlapping_by_a_fifth_are_one_chair_tables_are_not():
+    """Two 0.5 m chair boxes 0.3 m apart (IoU 0.25, a duplicate as fit makes them) keep one chair with the
+    fit's default per-category threshold; touching chairs (IoU 0) and tables at that IoU both stay."""
+    from roomflow.fit.fit_scene import FitParams
+
+    by_category = FitParams().iou_threshold_by_category
+    size = (0.5, 0.5, 0.9)
+    real, duplicate, neighbour = _box(0, 0, size=size, fitness=0.6), _box(0.3, 0, size=size, fitness=0.1), \
+        _box(-0.5, 0, size=size, fitness=0.4)
+    assert iou_3d(real, duplicate) == pytest.approx(0.25) and iou_3d(real, neighbour) == 0.0
+    kept, dropped = drop_overlaps([real, duplicate, neighbour], 0.3, by_category)
+    assert dropped == [duplicate] and len(kept) == 2
+    tables = [Placement("table", (0, 0, 0), 0.0, size, 0.6), Placement("table", (0.3, 0, 0), 0.0, size, 0.1)]
+    assert len(drop_overlaps(tables, 0.3, by_category)[0]) == 2

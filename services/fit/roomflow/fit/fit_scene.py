@@ -120,6 +120,9 @@ class FitParams(StageParams):
     on_table_share: float = Field(default=0.5, gt=0, le=1, description="chair fragments with this share of "
                                                                        "points on a table are the table: dropped")
     iou_threshold: float = Field(default=0.3, gt=0, le=1, description="overlap pass: real 3-D IoU")
+    iou_threshold_by_category: dict[str, float] = Field(default={"chair": 0.1}, description=(
+        "overlap pass, per category (else iou_threshold): chairs do not interpenetrate. Measured: real neighbouring "
+        "chairs <= 0.067 (classroom-chairs, demo chain; <= 0.03 in the other rooms), duplicates 0.11-0.29"))
     exhaust_aspect_ratio: float = Field(default=1.5, gt=1,
                                         description="vent long/short side >= this: exhaust, else supply")
     monitor_height_m: float = Field(default=1.1, gt=0, description="monitor height above the local floor, m")
@@ -332,7 +335,7 @@ def fit_scene(instances: dict[str, CategoryInstances], shell: RoomShell, params:
     unconfirmed = [p for p in placements if _unconfirmed(p, params)]
     placements = [p for p in placements if not _unconfirmed(p, params)]
     report.steps["recovered_unconfirmed_dropped"] = len(unconfirmed)
-    kept, overlapping = drop_overlaps(placements, params.iou_threshold)
+    kept, overlapping = drop_overlaps(placements, params.iou_threshold, params.iou_threshold_by_category)
     report.steps["overlap"] = {"dropped": len(overlapping)}
     objects = _objects(kept, shell)
     patches = []

@@ -8,6 +8,7 @@ installed). When two placements of one category exceed ``threshold``, the lower-
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -76,14 +77,17 @@ def iou_3d(a: Placement, b: Placement) -> float:
     return intersection / union if union > 0 else 0.0
 
 
-def drop_overlaps(placements: list[Placement], threshold: float = 0.3) -> tuple[list[Placement], list[Placement]]:
-    """(kept, dropped): within a category, of two placements with IoU > threshold the lower fitness goes."""
+def drop_overlaps(placements: list[Placement], threshold: float = 0.3,
+                  by_category: Mapping[str, float] | None = None) -> tuple[list[Placement], list[Placement]]:
+    """(kept, dropped): within a category, of two placements with IoU > threshold (``by_category``'s
+    value for their category where it names one) the lower fitness goes."""
     order = sorted(range(len(placements)), key=lambda i: -placements[i].fitness)
     kept: list[int] = []
     dropped: list[Placement] = []
     for index in order:
         candidate = placements[index]
-        if any(placements[k].category == candidate.category and iou_3d(placements[k], candidate) > threshold
+        limit = (by_category or {}).get(candidate.category, threshold)
+        if any(placements[k].category == candidate.category and iou_3d(placements[k], candidate) > limit
                for k in kept):
             dropped.append(candidate)
         else:

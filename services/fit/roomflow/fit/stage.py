@@ -68,7 +68,7 @@ def write_stls(scene: Scene, folder: Path) -> Path:
     return folder
 
 
-@stage("fit", version="26", params=FitParams,
+@stage("fit", version="27", params=FitParams,
        inputs={"instances": "instance folder: <category>.npz + instances.json",
                "cloud": "the whole levelled dense cloud (room frame, metres), for the shell",
                "capture_meta": "optional capture manifest / metadata (name)"},
