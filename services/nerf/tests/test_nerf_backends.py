@@ -185,6 +185,25 @@ def test_views_recut_larger_match_sfm_views_cut_at_that_size(tmp_path):
     assert report["view_size_px"] == 288 and report["stereo"]["accepted"] >= 1
 
 
+def test_dense_views_are_never_cut_finer_than_the_frames_hold(tmp_path):
+    """A 1024 px equirect holds 1024 / 2 pi px per radian: a 100 deg view of more than ~390 px only
+    interpolates. view_size_px above that is capped there (and never below SfM's own views)."""
+    from roomflow.nerf.recut import native_size_px
+    from roomflow.nerf.stage import load_cameras
+
+    manifest = box_capture(tmp_path / "cap", width=1024)
+    frames = _frames(tmp_path, manifest)
+    small = run_stage("sfm", {"frames": frames, "capture": tmp_path / "cap"}, tmp_path / "s1", backend="oracle",
+                      rig={"size_px": 96})
+    cameras = load_cameras(small["cameras"])
+    native = native_size_px(cameras, 1024)
+    view = cameras.views[0]
+    assert 380 <= native <= 395 and native * view.fx / view.width == pytest.approx(1024 / (2 * np.pi), rel=0.01)
+    inputs = {"cameras": small["cameras"], "views": small["views"], "sparse": small["sparse"], "frames": frames}
+    dense = run_stage("nerf", inputs, tmp_path / "n1", view_size_px=1024, stereo={"min_checks": 3})
+    assert json.loads(dense["report"].read_text())["view_size_px"] == native
+
+
 def _plane_depth(view, height: float) -> np.ndarray:
     """Depth (z, m) of the floor plane z = height seen by a CameraView (0 where it is not in front)."""
     rows, cols = np.mgrid[0:view.height, 0:view.width]

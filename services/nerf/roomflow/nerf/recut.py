@@ -30,6 +30,13 @@ def scaled_view(view: CameraView, size_px: int) -> CameraView:
                                    "fy": view.fy * scale, "cx": view.cx * scale, "cy": view.cy * scale})
 
 
+def native_size_px(cameras: CameraSet, equirect_width: int) -> int:
+    """The largest square view size whose focal length (px per radian at the centre) does not exceed the
+    equirect's own, ``equirect_width`` / 2 pi: larger views only interpolate pixels the frame does not have."""
+    view = cameras.views[0]
+    return int(view.width * (equirect_width / (2 * np.pi)) / view.fx)
+
+
 def recut_views(cameras: CameraSet, frames_dir: Path, size_px: int, out_dir: Path, quality: int = 95,
                 track: Callable = lambda items, **_: items) -> CameraSet:
     """Cut every view of ``cameras`` at ``size_px`` from the ingest frames in ``frames_dir`` into

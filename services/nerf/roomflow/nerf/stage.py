@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Literal
@@ -21,6 +22,8 @@ from roomflow.nerf.planes import PlaneProjectionParams, project_onto_local_plane
 from roomflow.nerf.stereo import StereoParams, dense_stereo, room_box
 from roomflow.core.params import StageParams
 from roomflow.core.stages import StageContext, stage
+
+log = logging.getLogger("roomflow.nerf")
 
 
 class NerfParams(StageParams):
@@ -50,7 +53,7 @@ def load_cameras(path: Path) -> CameraSet:
         raise InputError(f"{path}: not a camera set: {error}", hint="give the `cameras` output of sfm") from None
 
 
-@stage("nerf", version="9", params=NerfParams,
+@stage("nerf", version="10", params=NerfParams,
        inputs={"cameras": "CameraSet JSON (room frame)", "views": "folder of the view JPEGs",
                "sparse": "sparse SfM points (cloud .npy)", "capture": "synthetic capture (oracle, truth report)",
                "frames": "ingest frames folder (equirect; needed by view_size_px and backend multiview)"},
@@ -90,8 +93,9 @@ def nerf(ctx: StageContext, params: NerfParams) -> dict[str, Path]:
             views_dir = Path(ctx.inputs["views"])
             dense_cameras = cameras
             if params.view_size_px is not None:
-                dense_cameras, views_dir = _recut(ctx, cameras, params.view_size_px)
-                report["view_size_px"] = params.view_size_px
+                size_px = _dense_size(ctx, cameras, params.view_size_px)
+                dense_cameras, views_dir = _recut(ctx, cameras, size_px)
+                report["view_size_px"] = size_px
             chunks, pair_report = dense_stereo(dense_cameras, views_dir, sparse, params.stereo,
                                                track=ctx.progress.track)
             report["stereo"] = pair_report
@@ -137,6 +141,22 @@ def _projected(chunks: Iterator, params: PlaneProjectionParams) -> tuple[Iterato
     rgb = np.concatenate([part[1] for part in parts])
     projected, moved = project_onto_local_planes(xyz, params)
     return iter([(projected, rgb)]), {"moved_share": moved, "cell_m": params.cell_m}
+
+
+def _dense_size(ctx: StageContext, cameras: CameraSet, asked_px: int) -> int:
+    """``asked_px``, but no larger than the frames' own resolution allows (roomflow.nerf.recut.native_size_px)
+    and no smaller than SfM's views: a 1536 px equirect holds a 100 deg view of about 580 px."""
+    from roomflow.core.contracts.frames import load_frames_manifest
+    from roomflow.nerf.recut import native_size_px
+
+    if "frames" not in ctx.inputs:
+        return asked_px  # _recut says what is missing
+    width = load_frames_manifest(Path(ctx.inputs["frames"])).width
+    size_px = max(min(asked_px, native_size_px(cameras, width)), cameras.views[0].width)
+    if size_px < asked_px:
+        log.warning("nerf: dense views at %d px, not the %d asked: the %d px frames hold no more detail",
+                    size_px, asked_px, width)
+    return size_px
 
 
 def _recut(ctx: StageContext, cameras: CameraSet, size_px: int) -> tuple[CameraSet, Path]:
