@@ -9,7 +9,8 @@ onto it, the two grids' results averaged. A cube counts as planar only when its 
 (normal standard deviation <= ``max_thickness_m`` / 2), flat rather than blob-shaped (second
 eigenvalue >= ``min_flatness`` x the smallest) and spread in two directions (not a chair leg or a
 rod). A point farther from its cube's plane than ``max_shift_m`` or ``max_sigmas`` times the cube's
-spread along the normal (a floor point in a wall cube, a leg under a seat) stays where it is. Frame and units: those of the input (room frame, metres).
+spread along the normal (a floor point in a wall cube, a leg under a seat) stays where it is.
+Frame and units: those of the input (room frame, metres).
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from roomflow.core.params import StageParams
 
 
 class PlaneProjectionParams(StageParams):
+    """Cube size and the tests a cube's points pass before they move onto its plane."""
+
     enabled: bool = Field(default=True, description="project stereo/multiview clouds onto local planes")
     cell_m: float = Field(default=0.15, gt=0, description="edge of the cubes a plane is fitted in, m")
     max_thickness_m: float = Field(default=0.06, gt=0, description=(
