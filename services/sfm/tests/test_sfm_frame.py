@@ -167,15 +167,17 @@ def test_a_marker_scale_that_disagrees_with_the_room_height_is_warned(monkeypatc
     assert ("disagree by 16%" in caplog.text) is warned
 
 
-def seats_over_a_hidden_floor(rng, lx=6.0, ly=6.3, h=2.9, outliers=0):
+def seats_over_a_hidden_floor(rng, lx=6.0, ly=6.3, h=2.9, outliers=0, seat_rise=0.0):
     """A room of chairs whose floor SfM barely saw: 20 floor points (too few for a plane), 500 on the
-    seats at 0.45 m, legs between, walls and a ceiling, and ``outliers`` far triangulations 0.5-1.5 m
-    under the floor or over the ceiling; room frame."""
+    seats at 0.45 m (rising ``seat_rise`` m per m of y: chairs of slightly different heights), legs
+    between, walls and a ceiling, and ``outliers`` far triangulations 0.5-1.5 m under the floor or over
+    the ceiling; room frame."""
     walls = box_room_points(rng, (lx, ly, h), 3000)
     walls = walls[(walls[:, 2] > 0.6) & (np.abs(walls[:, 2] - h) > 0.01)]  # furniture hides the lower walls
     def plane(count, z):
         return np.column_stack([rng.random(count) * lx, rng.random(count) * ly, np.full(count, z)])
-    seats = np.concatenate([np.column_stack([x + rng.random(25) * 0.4, y + rng.random(25) * 0.4, np.full(25, 0.45)])
+    seats = np.concatenate([np.column_stack([x + rng.random(25) * 0.4, y + rng.random(25) * 0.4,
+                                             np.full(25, 0.45 + seat_rise * y)])
                             for x in np.arange(0.5, 5.5, 1.0) for y in np.arange(0.5, 5.5, 1.5)])
     legs = np.column_stack([rng.random(60) * lx, rng.random(60) * ly, 0.1 + rng.random(60) * 0.3])
     below, beyond = rng.random(outliers) < 0.5, 0.5 + rng.random(outliers)
@@ -185,20 +187,22 @@ def seats_over_a_hidden_floor(rng, lx=6.0, ly=6.3, h=2.9, outliers=0):
     return points + rng.normal(scale=0.003, size=points.shape)
 
 
-@pytest.mark.parametrize("given_height, floor, outliers", [(2.9, 0.0, 0), (2.9, 0.0, 90), (3.3, 0.45, 0)])
+@pytest.mark.parametrize("given_height, floor, outliers, seat_rise",
+                         [(2.9, 0.0, 0, 0.0), (2.9, 0.0, 90, 0.0), (2.9, 0.0, 0, 0.012), (3.3, 0.45, 0, 0.0)])
 def test_a_floor_on_the_seats_moves_to_the_span_of_the_given_height(monkeypatch, tmp_path, given_height, floor,
-                                                                    outliers):
+                                                                    outliers, seat_rise):
     """Without a floor plane the lowest wide plane is the seats (floor 0.45 m up, 2.45 m high); markers
     say the room is as high as given, so the floor moves down to the span holding the legs and floor
     points, also when SfM's far outliers (3 % here; classroom-chairs at 3072 px: 65 of 4836) stay out of
-    every span. A given height the points do not bear out (3.3 m) moves nothing."""
+    every span, and level on the ceiling when the seats rise across the room (the seat plane tilted the
+    frame). A given height the points do not bear out (3.3 m) moves nothing."""
     import logging
 
     import roomflow.sfm.scaling as scaling
     from roomflow.sfm.markers import MarkerScale
 
     rng = np.random.default_rng(6)
-    points = seats_over_a_hidden_floor(rng, outliers=outliers)
+    points = seats_over_a_hidden_floor(rng, outliers=outliers, seat_rise=seat_rise)
     cameras = truth_camera_set(upright_frames(rng), RigParams(size_px=400))
     assert level(points, cameras).floor == pytest.approx(0.45, abs=0.02)
     monkeypatch.setattr(scaling, "detect", lambda *args: {})
@@ -208,10 +212,12 @@ def test_a_floor_on_the_seats_moves_to_the_span_of_the_given_height(monkeypatch,
                                       markers=[{"id": i, "size_m": 0.2, "corners": [[0, 0, 0]] * 4} for i in range(3)])
     _, room_points, report = scaling.metric_frame(cameras, points, tmp_path, capture, scaling.ScaleParams(),
                                                   logging.getLogger("roomflow.sfm.test"))
-    ceiling_z = float(np.median(room_points[len(room_points) - outliers - 400:len(room_points) - outliers, 2]))
+    ceiling = room_points[len(room_points) - outliers - 400:len(room_points) - outliers]
+    ceiling_z = float(np.median(ceiling[:, 2]))
     if floor == 0.0:
         assert report["floor_moved_m"] == pytest.approx(-0.45, abs=0.02)
         assert ceiling_z == pytest.approx(2.9, abs=0.02)
+        assert np.ptp(np.percentile(ceiling[:, 2], [5, 95])) < 0.015  # level: not tilted with the seats
     else:
         assert "floor_moved_m" not in report
         assert ceiling_z == pytest.approx(2.9 - 0.45, abs=0.02)

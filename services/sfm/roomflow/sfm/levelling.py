@@ -158,26 +158,66 @@ def match_height(levelling: Levelling, points: np.ndarray, height: float, stray_
     is not among the planes, and the lowest wide plane is the seats; the span of the given height then
     still ends on the ceiling and takes the legs and floor points in. A given height the points do not
     bear out (no span of it with points at both ends) moves nothing."""
-    heights = np.sort((np.asarray(points, np.float64) @ levelling.rotation.T)[:, 2])
+    points = np.asarray(points, np.float64)
+    heights = np.sort((points @ levelling.rotation.T)[:, 2])
     tolerance = 3 * levelling.threshold
     found_top = np.inf if levelling.ceiling is None else levelling.ceiling
     stray_found = int(np.sum(heights < levelling.floor - tolerance) + np.sum(heights > found_top + tolerance))
+    floor, stray_span = _best_span(heights, height, tolerance, levelling.threshold, min_end_points)
+    levelling.notes.update(height_match_stray_found=stray_found, height_match_stray_span=stray_span)
+    if stray_found <= stray_share * len(heights) or stray_span > stray_found - min_end_points or floor is None:
+        return False
+    if levelling.ceiling is not None and _up_from_ceiling(levelling, points):
+        heights = np.sort((points @ levelling.rotation.T)[:, 2])
+        refound = _best_span(heights, height, tolerance, levelling.threshold, min_end_points)[0]
+        floor = floor if refound is None else refound
+    levelling.floor = _settle(heights, floor, levelling.threshold)
+    levelling.ceiling = _settle(heights, floor + height, levelling.threshold)
+    levelling.notes["floor"] = "moved to the span of the given room height"
+    return True
+
+
+def _best_span(heights: np.ndarray, height: float, tolerance: float, threshold: float, min_end_points: int
+               ) -> tuple[float | None, int]:
+    """(floor of the ``height``-long span holding the most of the sorted ``heights`` with at least
+    ``min_end_points`` points at both ends, or None; how many points that span leaves out)."""
     floors = np.concatenate([heights, heights - height])  # spans starting or ending on a point
     inside = (np.searchsorted(heights, floors + height + tolerance, side="right")
               - np.searchsorted(heights, floors - tolerance, side="left"))
     best = inside.max()
     plateau = np.unique(floors[inside >= best - max(1, 0.002 * len(heights))])
-    ends = np.column_stack([_near(heights, plateau, levelling.threshold),
-                            _near(heights, plateau + height, levelling.threshold)])
-    stray_span = len(heights) - int(best)
-    levelling.notes.update(height_match_stray_found=stray_found, height_match_stray_span=stray_span)
+    ends = np.column_stack([_near(heights, plateau, threshold), _near(heights, plateau + height, threshold)])
     both_ends = ends.min(axis=1) >= min_end_points
-    if stray_found <= stray_share * len(heights) or stray_span > stray_found - min_end_points or not both_ends.any():
+    stray_span = len(heights) - int(best)
+    if not both_ends.any():
+        return None, stray_span
+    return float(plateau[both_ends][int(np.argmax(ends[both_ends].sum(axis=1)))]), stray_span
+
+
+def _up_from_ceiling(levelling: Levelling, points: np.ndarray, min_points: int = 50) -> bool:
+    """Re-level on the ceiling alone when the found 'floor' was not the floor: up was the inlier-weighted
+    mean of that plane's normal and the ceiling's, and seats at slightly different heights tilt it
+    (classroom-chairs: 0.75 deg). The ceiling's points (within the plane threshold of its level) give
+    the new up by least squares; x stays as close to the old x as the new up allows, and the room corner
+    at the old floor stays where it was. Returns whether the frame changed."""
+    rotated = points @ levelling.rotation.T
+    near = points[np.abs(rotated[:, 2] - levelling.ceiling) < levelling.threshold]
+    if len(near) < min_points:
         return False
-    floor = float(plateau[both_ends][int(np.argmax(ends[both_ends].sum(axis=1)))])
-    levelling.floor = _settle(heights, floor, levelling.threshold)
-    levelling.ceiling = _settle(heights, floor + height, levelling.threshold)
-    levelling.notes["floor"] = "moved to the span of the given room height"
+    centred = near - near.mean(axis=0)
+    normal = np.linalg.svd(centred, full_matrices=False)[2][2]
+    old_x, old_up = levelling.rotation[0], levelling.rotation[2]
+    up = normal if normal @ old_up > 0 else -normal
+    if np.degrees(np.arccos(min(1.0, float(up @ old_up)))) > 5.0:  # not a tilt of the same frame: keep it
+        return False
+    x_axis = old_x - (old_x @ up) * up
+    x_axis /= np.linalg.norm(x_axis)
+    rotation = np.stack([x_axis, np.cross(up, x_axis), up])
+    corner = levelling.rotation.T @ np.array([levelling.x_min, levelling.y_min, levelling.floor])
+    levelling.x_min, levelling.y_min, _ = rotation @ corner
+    levelling.notes["up"] = (f"re-levelled on the ceiling: tilted "
+                             f"{np.degrees(np.arccos(min(1.0, float(up @ old_up)))):.2f} deg from the found frame")
+    levelling.rotation = rotation
     return True
 
 

@@ -51,7 +51,7 @@ def registration_shortfall(registered: int, total: int, needed: float, frame_ind
             f"{needed:.0%} needed): frames {frame_ranges(missing)} did not join the model")
 
 
-@stage("sfm", version="7", params=SfmParams,
+@stage("sfm", version="8", params=SfmParams,
        inputs={"frames": "ingest frames folder", "capture": "capture folder (truth, markers, room height; oracle)"},
        optional_inputs=("capture",),
        outputs={"cameras": "CameraSet JSON, room frame (metres)", "views": "folder of the pinhole view JPEGs",
