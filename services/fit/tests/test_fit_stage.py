@@ -144,3 +144,13 @@ def test_a_fragment_whose_top_is_a_sliver_is_no_table():
     shell = RoomShell(size=(5.0, 5.0, 2.8))
     scene, report = fit_scene({"table": CategoryInstances("table", [sliver], 0.01)}, shell, FitParams())
     assert report.steps["table_thin_top_dropped"] == 1 and not scene.objects
+
+
+def test_scene_floats_keep_twelve_significant_digits():
+    """Last-bit noise (a bus worker's table width 0.5001360826689469 against 0.5001360826689472 in process)
+    leaves the scene's bytes, hence the downstream cache keys, unchanged."""
+    from roomflow.fit.stage import _significant
+
+    a = _significant({"size": [0.5001360826689472, 1.4992466000884686], "n": 3, "flag": True, "id": "t"})
+    b = _significant({"size": [0.5001360826689469, 1.4992466000884683], "n": 3, "flag": True, "id": "t"})
+    assert a == b == {"size": [0.500136082669, 1.49924660009], "n": 3, "flag": True, "id": "t"}

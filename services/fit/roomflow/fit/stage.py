@@ -68,7 +68,21 @@ def write_stls(scene: Scene, folder: Path) -> Path:
     return folder
 
 
-@stage("fit", version="27", params=FitParams,
+def _significant(value, digits: int = 12):
+    """``value`` (JSON data) with every float to ``digits`` significant digits: multi-threaded BLAS sums
+    leave the last bits of a PCA size or an ICP pose differing from run to run (a bus worker's scene once
+    differed from the in-process one at 1e-16), and the scene's bytes are the mesh and evaluate steps'
+    cache keys."""
+    if isinstance(value, float):
+        return float(f"{value:.{digits}g}")
+    if isinstance(value, dict):
+        return {key: _significant(item, digits) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_significant(item, digits) for item in value]
+    return value
+
+
+@stage("fit", version="28", params=FitParams,
        inputs={"instances": "instance folder: <category>.npz + instances.json",
                "cloud": "the whole levelled dense cloud (room frame, metres), for the shell",
                "capture_meta": "optional capture manifest / metadata (name)"},
@@ -106,7 +120,7 @@ def fit(ctx: StageContext, params: FitParams) -> dict[str, Path]:
     report.timings_s["total"] = time.perf_counter() - started
     summary = summary_of(scene, report)
     scene_path = ctx.output_path("scene.json")
-    scene_path.write_text(scene.model_dump_json(indent=1))
+    scene_path.write_text(json.dumps(_significant(scene.model_dump(mode="json")), indent=1))
     summary_path = ctx.output_path("summary.json")
     summary_path.write_text(json.dumps(summary, indent=1))
     ctx.log.info("fit summary\n%s", summary["table"])
