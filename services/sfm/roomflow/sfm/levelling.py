@@ -208,15 +208,15 @@ def _up_from_ceiling(levelling: Levelling, points: np.ndarray, min_points: int =
     normal = np.linalg.svd(centred, full_matrices=False)[2][2]
     old_x, old_up = levelling.rotation[0], levelling.rotation[2]
     up = normal if normal @ old_up > 0 else -normal
-    if np.degrees(np.arccos(min(1.0, float(up @ old_up)))) > 5.0:  # not a tilt of the same frame: keep it
+    tilt_deg = float(np.degrees(np.arccos(min(1.0, float(up @ old_up)))))
+    if tilt_deg > 5.0:  # not a tilt of the same frame: keep it
         return False
     x_axis = old_x - (old_x @ up) * up
     x_axis /= np.linalg.norm(x_axis)
     rotation = np.stack([x_axis, np.cross(up, x_axis), up])
     corner = levelling.rotation.T @ np.array([levelling.x_min, levelling.y_min, levelling.floor])
     levelling.x_min, levelling.y_min, _ = rotation @ corner
-    levelling.notes["up"] = (f"re-levelled on the ceiling: tilted "
-                             f"{np.degrees(np.arccos(min(1.0, float(up @ old_up)))):.2f} deg from the found frame")
+    levelling.notes["up"] = f"re-levelled on the ceiling: tilted {tilt_deg:.2f} deg from the found frame"
     levelling.rotation = rotation
     return True
 

@@ -7,7 +7,8 @@ Three blocks stacked in y (outlet band, middle, inlet band), graded towards ever
 towards the slot edges. ``geometry="2d"``: one cell thick, front/back ``empty`` (the usual 2D
 reading of the benchmark). ``geometry="3d"``: the benchmark room's width W = H (Nielsen 1990:
 W / H = 1, both slots spanning the width) as its half, side wall at z = 0 (graded towards it) and
-a symmetry plane at z = W / 2 where the profiles are sampled (the measurements are in that plane). Fields, schemes and solver settings come from
+a symmetry plane at z = W / 2 where the profiles are sampled (the measurements are in that plane).
+Fields, schemes and solver settings come from
 :mod:`roomflow.core.foam` (the same code as the room cases); simpleFoam runs until the
 residual controls are met or the iteration budget ends.
 """
@@ -56,6 +57,11 @@ class Annex20Params(BaseModel):
     width_over_h: float = Field(default=1.0, gt=0, description="room width W / H (3d; Nielsen 1990: 1.0)")
     wall_nut: Literal["nutkWallFunction", "nutUSpaldingWallFunction"] = Field(
         default="nutUSpaldingWallFunction", description="nut wall function on the walls")
+
+    @property
+    def depth_m(self) -> float:
+        """z extent of the case, m: half the room's width (3d) or the one-cell thickness (2d)."""
+        return self.width_over_h * self.height_m / 2 if self.geometry == "3d" else self.thickness_m
 
     @property
     def slot_m(self) -> float:
@@ -123,7 +129,7 @@ def block_mesh_dict(params: Annex20Params, spec: MeshSpec) -> dict:
     height, length = params.height_m, params.length_over_h * params.height_m
     levels = [0.0, params.outlet_over_h * height, height - params.slot_m, height]
     three_d = params.geometry == "3d"
-    z = (0.0, params.width_over_h * height / 2 if three_d else params.thickness_m)
+    z = (0.0, params.depth_m)
 
     def vertex(i: int, j: int, k: int) -> int:
         return k * 8 + j * 2 + i
@@ -151,7 +157,7 @@ def block_mesh_dict(params: Annex20Params, spec: MeshSpec) -> dict:
                                                        faces[2]["xmax"], faces[0]["ymin"], faces[2]["ymax"]]},
     ]
     if three_d:  # side wall at z = 0, the room's centre plane at z = W / 2
-        boundary[2]["faces"] += [faces[b]["zmin"] for b in range(3)]
+        next(p for p in boundary if p["__name__"] == "walls")["faces"] += [faces[b]["zmin"] for b in range(3)]
         boundary.append({"__name__": "centrePlane", "type": "symmetryPlane", "faces": [faces[b]["zmax"] for b in range(3)]})
     else:
         boundary.append({"__name__": "frontAndBack", "type": "empty",
@@ -164,7 +170,7 @@ def sample_lines_function(params: Annex20Params, points: int = 301) -> dict:
     """``sets`` function object: vertical lines at x / H = 1 and 2 (cellPoint interpolation), in
     the middle of the 2D slab or (3d) just inside the centre plane."""
     height = params.height_m
-    mid_z = params.width_over_h * height / 2 * (1 - 1e-4) if params.geometry == "3d" else params.thickness_m / 2
+    mid_z = params.depth_m * (1 - 1e-4) if params.geometry == "3d" else params.depth_m / 2
     sets = [{"__name__": f"x{station:g}", "type": "uniform", "axis": "y", "start": (station * height, 0.0, mid_z),
              "end": (station * height, height, mid_z), "nPoints": points} for station in STATIONS]
     return {"type": "sets", "libs": '("libsampling.so")', "writeControl": "writeTime",

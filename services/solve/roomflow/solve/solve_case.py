@@ -102,9 +102,12 @@ def load_timings(path: Path) -> SolveTimings:
     return SolveTimings.model_validate_json(Path(path).read_text())
 
 
-def copy_writable(source: Path, destination: Path) -> None:
-    """Copy a folder tree with fresh, writable permissions (stage inputs are read-only)."""
+def copy_writable(source: Path, destination: Path, skip: tuple[str, ...] = ()) -> None:
+    """Copy a folder tree with fresh, writable permissions (stage inputs are read-only), leaving out
+    anything under a folder named in ``skip``."""
     for path in sorted(Path(source).rglob("*")):
+        if set(path.relative_to(source).parts) & set(skip):
+            continue
         target = destination / path.relative_to(source)
         if path.is_dir():
             target.mkdir(parents=True, exist_ok=True)
@@ -227,12 +230,7 @@ def _save_setup(folder: Path, steady: Path) -> None:
     """The steady case's dictionaries as the solve ran them (system/, constant/ without the mesh, 0/),
     for ``roomflow export``: the meshed case's own system/ holds the mesh stage's dictionaries."""
     for part in ("system", "constant", "0"):
-        for path in sorted((steady / part).rglob("*")):
-            relative = path.relative_to(steady)
-            if path.is_file() and not set(relative.parts) & set(SETUP_SKIPPED):
-                target = folder / relative
-                target.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(path, target)
+        copy_writable(steady / part, folder / part, skip=SETUP_SKIPPED)
 
 
 def _write_csv(path: Path, header: list[str], rows) -> None:
